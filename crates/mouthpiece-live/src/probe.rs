@@ -5,11 +5,19 @@ use std::net::SocketAddr;
 
 use anyhow::{Context, Result};
 use futures_util::StreamExt;
+use tokio_tungstenite::tungstenite::client::IntoClientRequest;
+use tokio_tungstenite::tungstenite::http::HeaderValue;
 use tokio_tungstenite::tungstenite::Message;
 
-/// Reads until the `end` message; returns the number of viseme events received.
-pub async fn run(addr: SocketAddr) -> Result<u64> {
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{addr}/ws"))
+/// Reads until the `end` message; returns the number of viseme events received. `token`: the
+/// server's access token, if it has one.
+pub async fn run(addr: SocketAddr, token: Option<String>) -> Result<u64> {
+    let mut request = format!("ws://{addr}/ws").into_client_request()?;
+    if let Some(token) = token {
+        let bearer = HeaderValue::from_str(&format!("Bearer {token}"))?;
+        request.headers_mut().insert("authorization", bearer);
+    }
+    let (mut ws, _) = tokio_tungstenite::connect_async(request)
         .await
         .context("the benchmark client cannot connect")?;
     let mut events = 0;

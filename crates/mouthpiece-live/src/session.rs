@@ -217,11 +217,8 @@ fn start_server(
     status: &Arc<Status>,
 ) -> Result<Option<Server>> {
     let serve = opts.serve.clone().or_else(|| {
-        opts.bench.then(|| ServeOptions {
-            addr: SocketAddr::from(([127, 0, 0, 1], 0)),
-            mouths: None,
-            debug_reports: None,
-        })
+        opts.bench
+            .then(|| ServeOptions::new(SocketAddr::from(([127, 0, 0, 1], 0))))
     });
     let Some(serve) = serve else {
         return Ok(None);
@@ -263,7 +260,7 @@ fn start_outputs(
         tasks.push(rt.spawn(osc::run(targets, names, hub.subscribe())));
     }
     let probe = match (opts.bench, server) {
-        (true, Some(s)) => Some(rt.spawn(probe::run(s.addr))),
+        (true, Some(s)) => Some(rt.spawn(probe::run(s.addr, s.token().map(str::to_owned)))),
         _ => None,
     };
     Ok(Outputs { json, tasks, probe })

@@ -13,6 +13,9 @@ use common::{chromium, chromium_args, fixture, screenshot, seeded_model, SharedB
 use mouthpiece_live::outputs::server::ServeOptions;
 use mouthpiece_live::{Input, LiveOptions, Playback};
 
+/// The server's access token (with characters that must be escaped in a URL).
+const TOKEN: &str = "browser+test/token";
+
 struct Browser(Child);
 
 impl Drop for Browser {
@@ -32,11 +35,12 @@ fn page_displays_exactly_the_visemes_the_server_sent() {
         playback: Playback::default(),
     });
     opts.json = Some(Box::new(json.clone()));
-    opts.serve = Some(ServeOptions {
-        addr: SocketAddr::from(([127, 0, 0, 1], 0)),
-        mouths: None,
-        debug_reports: Some(reports.path().to_path_buf()),
-    });
+    // Debug reports need a token; the page is given it in its URL only, as OBS would be, so
+    // this also checks that the page passes it on to /api/config and /ws.
+    let mut serve = ServeOptions::new(SocketAddr::from(([127, 0, 0, 1], 0)));
+    serve.debug_reports = Some(reports.path().to_path_buf());
+    serve.token = Some(TOKEN.into());
+    opts.serve = Some(serve);
     opts.wait_for_client = true;
     let (tx, rx) = mpsc::channel();
     opts.on_ready = Some(Box::new(move |addr| tx.send(addr).unwrap()));
@@ -59,7 +63,8 @@ fn page_displays_exactly_the_visemes_the_server_sent() {
         ),
     ];
     for (file, path, size) in shots {
-        let shot = screenshot(&chrome, &format!("http://{addr}{path}"), file, size);
+        let url = format!("http://{addr}{path}&token={TOKEN}");
+        let shot = screenshot(&chrome, &url, file, size);
         eprintln!(
             "screenshot: {:?}",
             shot.expect("chromium took a screenshot")
@@ -71,7 +76,7 @@ fn page_displays_exactly_the_visemes_the_server_sent() {
         Command::new(&chrome)
             .args(chromium_args(profile.path()))
             .arg("--remote-debugging-port=0")
-            .arg(format!("http://{addr}/?size=300"))
+            .arg(format!("http://{addr}/?size=300&token={TOKEN}"))
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()

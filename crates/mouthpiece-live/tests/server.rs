@@ -33,11 +33,7 @@ fn event(frame: u64) -> Arc<LiveEvent> {
 }
 
 fn serve_opts() -> ServeOptions {
-    ServeOptions {
-        addr: SocketAddr::from(([127, 0, 0, 1], 0)),
-        mouths: None,
-        debug_reports: None,
-    }
+    ServeOptions::new(SocketAddr::from(([127, 0, 0, 1], 0)))
 }
 
 /// Reads viseme frames until the `end` message.

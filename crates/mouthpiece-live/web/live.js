@@ -3,7 +3,11 @@
 
 (async function () {
   const params = new URLSearchParams(location.search);
-  const config = await fetch("/api/config").then((r) => r.json()).catch(() => ({}));
+  // The server's access token, passed on exactly as it is in this page's URL (URLSearchParams
+  // would turn a "+" into a space) to the requests that need it.
+  const token = (location.search.match(/[?&]token=([^&#]*)/) || [])[1];
+  const auth = token ? `?token=${token}` : "";
+  const config = await fetch(`/api/config${auth}`).then((r) => r.json()).catch(() => ({}));
   const size = parseInt(params.get("size") || "360", 10);
   const character = params.get("character") || (config.mouths ? "images" : "pip");
   const bg = params.get("bg");
@@ -28,7 +32,7 @@
   let finished = false;
 
   function connect() {
-    const url = params.get("ws") || `ws://${location.host}/ws`;
+    const url = params.get("ws") || `ws://${location.host}/ws${auth}`;
     const ws = new WebSocket(url);
     ws.onmessage = (m) => {
       const msg = JSON.parse(m.data);

@@ -5,9 +5,14 @@
 //! skips ahead (the skipped count is in its `end` message), and one whose socket accepts nothing
 //! for [`SEND_TIMEOUT`] is dropped. The engine and the other clients never wait for it.
 //!
+//! Access ([`access`]): every endpoint but the built-in static assets checks the request's
+//! `Host` and `Origin` and, when the server has a token, the token. Nothing a client sends
+//! changes anything, except in the hidden test mode (`debug_reports`), which therefore needs a
+//! token; with `--wait-client` the first connection starts the input, as asked.
+//!
 //! [`HUB_CAPACITY`]: crate::event::HUB_CAPACITY
 
-use std::net::SocketAddr;
+use std::net::{Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -15,7 +20,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
-use axum::extract::State;
+use axum::extract::{Request, State};
+use axum::http::{header, StatusCode};
+use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::{Json, Router};
@@ -27,6 +34,7 @@ use tokio::sync::broadcast::{Receiver, WeakSender};
 use tokio::sync::{oneshot, Notify};
 use tokio::task::JoinHandle;
 
+use super::access::{self, Access, Origin, RequestParts, Verdict};
 use crate::event::{end_json, hello_json, LiveEvent};
 use crate::status::Status;
 use crate::web::{self, HasMouths, MouthImages};
@@ -36,8 +44,15 @@ pub const SEND_TIMEOUT: Duration = Duration::from_secs(5);
 /// After the stream ends, how long a debug-mode page has to send its report.
 const REPORT_WAIT: Duration = Duration::from_secs(15);
 
-/// Default address of `--serve`.
+/// The largest message a client may send (a debug-mode report of a long session fits).
+const MAX_CLIENT_MESSAGE: usize = 1 << 20;
+/// More WebSocket clients than this are refused (503), so that connections cannot exhaust
+/// memory or tasks.
+pub const MAX_CLIENTS: usize = 1000;
+
+/// Default address of `--serve`: loopback only.
 pub const DEFAULT_ADDR: &str = "127.0.0.1:7890";
+const DEFAULT_PORT: u16 = 7890;
 
 /// Server settings.
 #[derive(Debug, Clone)]
@@ -46,7 +61,44 @@ pub struct ServeOptions {
     /// A folder of the user's mouth images.
     pub mouths: Option<PathBuf>,
     /// Test/debug mode: pages report what they displayed, written here as `client-N.json`.
+    /// It lets clients write files, so it needs a token.
     pub debug_reports: Option<PathBuf>,
+    /// The access token clients must present; required to listen beyond loopback.
+    pub token: Option<String>,
+    /// Origins besides the server's own whose pages may use it (`--allow-origin`).
+    pub allow_origins: Vec<Origin>,
+}
+
+impl ServeOptions {
+    /// Serving on `addr`, without mouths, token or extra origins.
+    pub fn new(addr: SocketAddr) -> Self {
+        ServeOptions {
+            addr,
+            mouths: None,
+            debug_reports: None,
+            token: None,
+            allow_origins: vec![],
+        }
+    }
+
+    /// Refuses settings that would expose the stream or let strangers write files.
+    pub fn check(&self) -> Result<()> {
+        if let Some(token) = &self.token {
+            access::check_token(token)?;
+        }
+        access::check_bind(self.addr, self.token.as_deref())?;
+        if self.debug_reports.is_some() && self.token.is_none() {
+            anyhow::bail!("debug reports let clients write files: they need an access token");
+        }
+        Ok(())
+    }
+}
+
+impl Default for ServeOptions {
+    /// [`DEFAULT_ADDR`].
+    fn default() -> Self {
+        ServeOptions::new(SocketAddr::from((Ipv4Addr::LOCALHOST, DEFAULT_PORT)))
+    }
 }
 
 struct AppState {
@@ -56,6 +108,7 @@ struct AppState {
     mouths: MouthImages,
     status: Arc<Status>,
     debug: Option<PathBuf>,
+    access: Access,
     next_id: AtomicU64,
     changed: Notify,
 }
@@ -88,6 +141,7 @@ pub async fn start(
     hub: WeakSender<Arc<LiveEvent>>,
     status: Arc<Status>,
 ) -> Result<Server> {
+    opts.check()?;
     let mouths = match &opts.mouths {
         Some(dir) => {
             let (m, warnings) = MouthImages::scan(dir)?;
@@ -104,9 +158,13 @@ pub async fn start(
         "v": crate::event::SCHEMA_VERSION,
         "fps": info.fps,
         "visemes": names,
-        "mouths": mouths.urls(),
+        "mouths": mouth_urls(&mouths, opts.token.as_deref()),
         "report": opts.debug_reports.is_some(),
     });
+    let listener = tokio::net::TcpListener::bind(opts.addr)
+        .await
+        .with_context(|| format!("cannot listen on {}", opts.addr))?;
+    let addr = listener.local_addr()?;
     let state = Arc::new(AppState {
         hub,
         hello: hello_json(info.fps, info.algorithmic_ms),
@@ -114,20 +172,11 @@ pub async fn start(
         mouths,
         status,
         debug: opts.debug_reports.clone(),
+        access: Access::new(addr, opts.token.clone(), &opts.allow_origins),
         next_id: AtomicU64::new(1),
         changed: Notify::new(),
     });
-    let app = Router::new()
-        .route("/", get(web::live_page))
-        .route("/assets/{name}", get(web::asset))
-        .route("/mouths/{key}", get(web::mouth::<AppState>))
-        .route("/api/config", get(config_handler))
-        .route("/ws", get(ws_handler))
-        .with_state(state.clone());
-    let listener = tokio::net::TcpListener::bind(opts.addr)
-        .await
-        .with_context(|| format!("cannot listen on {}", opts.addr))?;
-    let addr = listener.local_addr()?;
+    let app = router(state.clone());
     let (shutdown, stop) = oneshot::channel::<()>();
     let task = tokio::spawn(async move {
         let serve = axum::serve(listener, app).with_graceful_shutdown(async {
@@ -145,7 +194,95 @@ pub async fn start(
     })
 }
 
+/// The routes; the static assets are public (they are the same in every copy of the program,
+/// and `<script src>` cannot carry a token), everything else goes through [`guard`].
+fn router(state: Arc<AppState>) -> Router {
+    let guarded = Router::new()
+        .route("/", get(web::live_page))
+        .route("/mouths/{key}", get(web::mouth::<AppState>))
+        .route("/api/config", get(config_handler))
+        .route("/ws", get(ws_handler))
+        .route_layer(middleware::from_fn_with_state(state.clone(), guard))
+        .with_state(state);
+    Router::new()
+        .route("/assets/{name}", get(web::asset))
+        .merge(guarded)
+}
+
+/// Mouth image URLs; with a token, they carry it (an `<img src>` cannot send a header, and the
+/// config that lists them only goes to holders of the token).
+fn mouth_urls(mouths: &MouthImages, token: Option<&str>) -> Value {
+    let mut urls = mouths.urls();
+    if let (Some(token), Some(map)) = (token, urls.as_object_mut()) {
+        let query = format!("?token={}", access::percent_encode(token));
+        for url in map.values_mut() {
+            if let Some(u) = url.as_str() {
+                *url = Value::String(format!("{u}{query}"));
+            }
+        }
+    }
+    urls
+}
+
+/// Applies [`Access`] to a request before its handler (and before a WebSocket upgrade).
+async fn guard(State(st): State<Arc<AppState>>, req: Request, next: Next) -> Response {
+    let headers = req.headers();
+    let parts = RequestParts {
+        host: headers.get(header::HOST).map(|v| v.as_bytes()),
+        origin: headers.get(header::ORIGIN).map(|v| v.as_bytes()),
+        authorization: headers.get(header::AUTHORIZATION).map(|v| v.as_bytes()),
+        query: req.uri().query(),
+    };
+    match st.access.check(&parts) {
+        Verdict::Allowed => next.run(req).await,
+        denied => refusal(denied, &parts),
+    }
+}
+
+/// A plain-text refusal that says what to do about it.
+fn refusal(verdict: Verdict, req: &RequestParts<'_>) -> Response {
+    let shown = |v: Option<&[u8]>| {
+        let s = String::from_utf8_lossy(v.unwrap_or_default());
+        s.chars()
+            .take(100)
+            .filter(|c| !c.is_control())
+            .collect::<String>()
+    };
+    match verdict {
+        Verdict::NoToken => (
+            StatusCode::UNAUTHORIZED,
+            [(header::WWW_AUTHENTICATE, "Bearer realm=\"mouthpiece\"")],
+            "this server needs its access token: add ?token=TOKEN to the URL, or send the \
+             header Authorization: Bearer TOKEN\n",
+        )
+            .into_response(),
+        Verdict::ForeignOrigin => (
+            StatusCode::FORBIDDEN,
+            format!(
+                "pages from {} may not use this server (start it with --allow-origin URL to \
+                 allow a site)\n",
+                shown(req.origin)
+            ),
+        )
+            .into_response(),
+        Verdict::UnknownHost | Verdict::Allowed => (
+            StatusCode::FORBIDDEN,
+            format!(
+                "this server does not answer to the name {}: open it by IP address or as \
+                 localhost, or allow the name with --allow-origin http://NAME:PORT\n",
+                shown(req.host)
+            ),
+        )
+            .into_response(),
+    }
+}
+
 impl Server {
+    /// The access token clients need, if any.
+    pub fn token(&self) -> Option<&str> {
+        self.state.access.token()
+    }
+
     /// Waits until at least `n` WebSocket clients are connected.
     pub async fn wait_for_clients(&self, n: usize) {
         loop {
@@ -186,9 +323,14 @@ async fn config_handler(State(st): State<Arc<AppState>>) -> Json<Value> {
 }
 
 async fn ws_handler(ws: WebSocketUpgrade, State(st): State<Arc<AppState>>) -> Response {
+    if st.status.client_count() >= MAX_CLIENTS {
+        return (StatusCode::SERVICE_UNAVAILABLE, "too many clients\n").into_response();
+    }
     // Subscribe before the upgrade so that a client counted as connected misses nothing.
     let events = st.hub.upgrade().map(|h| h.subscribe());
-    ws.on_upgrade(move |socket| client(socket, st, events))
+    ws.max_message_size(MAX_CLIENT_MESSAGE)
+        .max_frame_size(MAX_CLIENT_MESSAGE)
+        .on_upgrade(move |socket| client(socket, st, events))
         .into_response()
 }
 
@@ -284,16 +426,23 @@ async fn read_client(
         let (Some(dir), Some(log)) = (&st.debug, &log) else {
             continue;
         };
-        let Ok(value) = serde_json::from_str::<Value>(text.as_str()) else {
-            continue;
-        };
-        if value["type"] == "report" {
-            write_report(dir, id, log, &value);
+        if let Some(displayed) = parse_report(text.as_str()) {
+            write_report(dir, id, log, &displayed);
         }
     }
 }
 
-fn write_report(dir: &std::path::Path, id: u64, log: &SentLog, report: &Value) {
+/// What a debug-mode page reported it displayed: `{"type":"report","displayed":…}`. Anything
+/// else a client sends is ignored.
+pub fn parse_report(text: &str) -> Option<Value> {
+    let mut value = serde_json::from_str::<Value>(text).ok()?;
+    if value.get("type")? != "report" {
+        return None;
+    }
+    Some(value.get_mut("displayed").map_or(Value::Null, Value::take))
+}
+
+fn write_report(dir: &std::path::Path, id: u64, log: &SentLog, displayed: &Value) {
     let sent: Vec<Value> = log
         .lock()
         .map(|l| {
@@ -302,7 +451,7 @@ fn write_report(dir: &std::path::Path, id: u64, log: &SentLog, report: &Value) {
                 .collect()
         })
         .unwrap_or_default();
-    let body = json!({"client": id, "sent": sent, "displayed": report["displayed"]});
+    let body = json!({"client": id, "sent": sent, "displayed": displayed});
     let path = dir.join(format!("client-{id}.json"));
     if let Err(e) = std::fs::write(&path, body.to_string()) {
         eprintln!("cannot write {}: {e}", path.display());

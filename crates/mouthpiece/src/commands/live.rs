@@ -11,6 +11,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece_live::capture::CaptureOptions;
+use mouthpiece_live::outputs::access::Origin;
 use mouthpiece_live::outputs::osc::{OscAddresses, OscTarget};
 use mouthpiece_live::outputs::server::{ServeOptions, DEFAULT_ADDR};
 use mouthpiece_live::outputs::vts::{self, VtsOptions};
@@ -51,6 +52,15 @@ pub struct LiveArgs {
     /// Serve the OBS page and the /ws event stream (default address 127.0.0.1:7890).
     #[arg(long, num_args = 0..=1, default_missing_value = DEFAULT_ADDR, value_name = "ADDR")]
     serve: Option<SocketAddr>,
+    /// With --serve: the access token clients must give (`?token=TOKEN` in the URL, or the header
+    /// `Authorization: Bearer TOKEN`); needed to serve on anything but loopback. Default:
+    /// $MOUTHPIECE_TOKEN (which, unlike this option, other users cannot see in `ps`).
+    #[arg(long, requires = "serve", value_name = "TOKEN")]
+    token: Option<String>,
+    /// With --serve: let pages from this origin use the server too (e.g. http://studio.lan:8000);
+    /// repeat for several. The server's own pages are always allowed.
+    #[arg(long = "allow-origin", requires = "serve", value_name = "URL")]
+    allow_origins: Vec<Origin>,
     /// With --serve: a folder of your own mouth images (Neutral.png, Ah.png, …, W-Oo.png; PNG or SVG).
     #[arg(long, requires = "serve", value_name = "DIR")]
     mouths: Option<PathBuf>,
@@ -91,8 +101,15 @@ pub struct LiveArgs {
 }
 
 pub fn run(args: LiveArgs) -> Result<ExitCode> {
+    let serve = serve_options(&args)?;
+    // Refused settings are usage errors: say so before loading anything.
+    if let Some(Err(e)) = serve.as_ref().map(ServeOptions::check) {
+        eprintln!("error: {e:#}");
+        return Ok(ExitCode::from(2));
+    }
     let model = Arc::new(load_model(args.model.as_deref())?);
-    let opts = options(&args)?;
+    let mut opts = options(&args)?;
+    opts.serve = serve;
     let report = mouthpiece_live::run(model, opts)?;
     if args.bench {
         print!("{report}");
@@ -124,11 +141,6 @@ fn options(args: &LiveArgs) -> Result<LiveOptions> {
     opts.json = args
         .json
         .then(|| Box::new(std::io::stdout()) as Box<dyn Write + Send>);
-    opts.serve = args.serve.map(|addr| ServeOptions {
-        addr,
-        mouths: args.mouths.clone(),
-        debug_reports: args.debug_reports.clone(),
-    });
     opts.wait_for_client = args.wait_client;
     opts.vts = args
         .vts
@@ -140,6 +152,32 @@ fn options(args: &LiveArgs) -> Result<LiveOptions> {
     opts.bench = args.bench;
     opts.handle_ctrl_c = true;
     Ok(opts)
+}
+
+fn serve_options(args: &LiveArgs) -> Result<Option<ServeOptions>> {
+    let Some(addr) = args.serve else {
+        return Ok(None);
+    };
+    let mut serve = ServeOptions::new(addr);
+    serve.mouths = args.mouths.clone();
+    serve.debug_reports = args.debug_reports.clone();
+    serve.token = match &args.token {
+        Some(t) => Some(t.clone()),
+        None => env_token()?,
+    };
+    serve.allow_origins = args.allow_origins.clone();
+    Ok(Some(serve))
+}
+
+/// `MOUTHPIECE_TOKEN`, when set and not empty.
+fn env_token() -> Result<Option<String>> {
+    match std::env::var("MOUTHPIECE_TOKEN") {
+        Ok(t) if !t.is_empty() => Ok(Some(t)),
+        Ok(_) | Err(std::env::VarError::NotPresent) => Ok(None),
+        Err(std::env::VarError::NotUnicode(_)) => {
+            anyhow::bail!("MOUTHPIECE_TOKEN is not valid UTF-8")
+        }
+    }
 }
 
 fn vts_options(args: &LiveArgs, url: &str) -> Result<VtsOptions> {

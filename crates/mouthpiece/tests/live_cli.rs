@@ -1,0 +1,76 @@
+//! `mouthpiece live --serve` access options: a non-loopback address without a token is a usage
+//! error (exit 2, before anything starts); `--token` or `MOUTHPIECE_TOKEN` allows it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use mouthpiece_core::Model;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(name)
+}
+
+/// `live --fast` on the fixture clip with a seeded model, plus `args`.
+fn live(args: &[&str], token_env: Option<&str>) -> Output {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("seeded.safetensors");
+    std::fs::write(&model, Model::seeded(16, 6, 9).to_bytes()).unwrap();
+    let clip = fixture("audio/clip-16k.wav");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mouthpiece"));
+    cmd.arg("live")
+        .arg("-m")
+        .arg(&model)
+        .arg("--input")
+        .arg(&clip)
+        .args(["--fast", "--quiet"])
+        .args(args)
+        .env_remove("MOUTHPIECE_TOKEN");
+    if let Some(t) = token_env {
+        cmd.env("MOUTHPIECE_TOKEN", t);
+    }
+    cmd.output().unwrap()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn serving_beyond_loopback_without_a_token_is_refused() {
+    let out = live(&["--serve", "0.0.0.0:0"], None);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("refusing to serve on 0.0.0.0:0"), "{err}");
+    assert!(
+        err.contains("--token") && err.contains("MOUTHPIECE_TOKEN"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_token_from_the_option_or_the_environment_allows_it() {
+    let out = live(&["--serve", "0.0.0.0:0", "--token", "cli-test-token"], None);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = live(&["--serve", "0.0.0.0:0"], Some("env-test-token"));
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn bad_tokens_and_origins_are_usage_errors() {
+    let out = live(&["--serve", "--token", "short"], None);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("access token must be"),
+        "{}",
+        stderr(&out)
+    );
+    let out = live(&["--serve", "--allow-origin", "studio.lan"], None);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("is not an origin"),
+        "{}",
+        stderr(&out)
+    );
+}
