@@ -32,8 +32,15 @@ mkdir -p fuzz/corpus/textgrid fuzz/corpus/papagayo fuzz/corpus/model_file fuzz/c
 cp fixtures/librivox/*.TextGrid fuzz/corpus/textgrid/
 cp crates/mouthpiece-io/tests/data/papagayo/*.pgo fuzz/corpus/papagayo/
 head -c 4000 fixtures/audio/clip-16k.wav > fuzz/corpus/engine_push/seed-wav-bytes
+# ws_message: a page's report (0), a handshake's Host, Origin, Authorization and query split at
+# 0xFF (1), an event's bytes (2).
+mkdir -p fuzz/corpus/ws_message
+printf '\x00{"type":"report","displayed":[{"frame":0,"viseme":"Ah"}]}' > fuzz/corpus/ws_message/seed-report
+printf '\x01127.0.0.1:7890\xffhttp://localhost:7890\xffBearer fuzz-token+1/%%\xffsize=3&token=fuzz-token%%2B1/%%25' \
+  > fuzz/corpus/ws_message/seed-handshake
+{ printf '\x02'; head -c 80 fixtures/audio/clip-16k.wav; } > fuzz/corpus/ws_message/seed-event
 
-targets=(audio_decode cue_files textgrid papagayo model_file engine_push)
+targets=(audio_decode cue_files textgrid papagayo model_file engine_push ws_message)
 (cd fuzz && cargo fuzz build -O)
 failed=0
 for t in "${targets[@]}"; do

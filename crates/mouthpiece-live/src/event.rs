@@ -86,8 +86,16 @@ pub fn end_json(skipped: u64) -> String {
     serde_json::json!({"v": SCHEMA_VERSION, "type": "end", "skipped": skipped}).to_string()
 }
 
+/// `x` to the nearest 1/`scale`. JSON has no NaN or infinity (serde_json writes `null`, which a
+/// client reading numbers refuses), so a non-finite value is sent as 0; found by the
+/// `ws_message` fuzz target.
 fn round(x: f64, scale: f64) -> f64 {
-    (x * scale).round() / scale
+    let r = (x * scale).round() / scale;
+    match (r.is_finite(), x.is_finite()) {
+        (true, _) => r,
+        (false, true) => x,
+        (false, false) => 0.0,
+    }
 }
 
 fn round_breakdown(b: LatencyBreakdown) -> LatencyBreakdown {
@@ -134,6 +142,32 @@ mod tests {
         assert_eq!(v["latency_ms"]["algorithmic"], 122.5);
         assert_eq!(v["latency_ms"]["processing"], 1.0);
         assert_eq!(v["latency_ms"]["buffering"], 2.5);
+    }
+
+    #[test]
+    fn non_finite_numbers_are_sent_as_zero_not_null() {
+        let t0 = Instant::now();
+        let mut probabilities = [f32::NAN; NUM_VISEMES];
+        probabilities[1] = f32::INFINITY;
+        probabilities[2] = 3e38;
+        let ev = LiveEvent {
+            frame: 1,
+            time: 1.0 / 24.0,
+            viseme: Viseme::Ah,
+            probabilities,
+            timing: Timing {
+                arrival: t0,
+                dequeued: t0,
+                algorithmic_ms: f64::NAN,
+            },
+        };
+        let json = ev.to_json(t0);
+        assert!(!json.contains("null"), "{json}");
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["probabilities"][0], 0.0);
+        assert_eq!(v["probabilities"][1], 0.0);
+        assert!(v["probabilities"][2].as_f64().unwrap() > 2.9e38);
+        assert_eq!(v["latency_ms"]["algorithmic"], 0.0);
     }
 
     #[test]
