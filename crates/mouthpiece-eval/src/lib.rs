@@ -22,12 +22,13 @@ use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::{sync_samples, EngineConfig, EngineError, LipSync, Model, Viseme};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem, SkippedFile};
+use mouthpiece_perturb::{BabblePool, Condition};
 use rayon::prelude::*;
 
 pub use score::{score_tracks, Counts, Prediction};
 
 /// How a corpus is evaluated.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct EvalOptions {
     /// Scoring and engine output frame rate (the convention: 24).
     pub fps: u32,
@@ -36,6 +37,9 @@ pub struct EvalOptions {
     /// Folders of other systems' cue files (`<dir>/<rel>.tsv` or `.json`) scored on the same
     /// frames.
     pub compare: Vec<PathBuf>,
+    /// The listening condition the engine's input is put through (noise, room, telephone
+    /// band); cue files of other systems are scored as they are.
+    pub condition: Condition,
 }
 
 impl Default for EvalOptions {
@@ -44,6 +48,7 @@ impl Default for EvalOptions {
             fps: 24,
             style: AnimatorStyle::Default,
             compare: Vec::new(),
+            condition: Condition::Clean,
         }
     }
 }
@@ -152,11 +157,16 @@ pub fn evaluate_with_progress(
     }
     let mut systems: Vec<System> = model.map(|_| System::Engine).into_iter().collect();
     systems.extend(opts.compare.iter().cloned().map(System::CueFiles));
+    let input = EngineInput {
+        condition: opts.condition,
+        babble: babble_pool(model.is_some(), corpus, opts.condition),
+    };
     let results: Vec<Result<FileEval, SkippedFile>> = corpus
         .items
         .par_iter()
-        .map(|item| {
-            let result = evaluate_item(model, item, opts, &systems);
+        .enumerate()
+        .map(|(index, item)| {
+            let result = evaluate_item(model, (index, item), opts, &systems, &input);
             progress(item);
             result
         })
@@ -178,11 +188,64 @@ pub fn evaluate_with_progress(
     })
 }
 
+/// What the engine hears: each file under the evaluation's condition.
+struct EngineInput {
+    condition: Condition,
+    /// Every file's audio when the condition is babble (file i is recording i), else empty.
+    babble: BabblePool,
+}
+
+impl EngineInput {
+    /// The decoded samples of file `index` under the condition; the noise and room are seeded by
+    /// the file's relative path, so a file's degradation is the same in every run and order.
+    fn prepare(
+        &self,
+        index: usize,
+        item: &CorpusItem,
+        samples: Vec<f32>,
+    ) -> Result<Vec<f32>, String> {
+        if self.condition == Condition::Clean {
+            return Ok(samples);
+        }
+        let seed = item
+            .rel
+            .to_string_lossy()
+            .bytes()
+            .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+            });
+        self.condition
+            .apply(&samples, &self.babble, Some(index), seed)
+            .map_err(|e| {
+                format!(
+                    "{}: {} condition: {e}",
+                    item.audio.display(),
+                    self.condition
+                )
+            })
+    }
+}
+
+/// The corpus's audio as a babble pool, when the engine runs under babble (files that cannot
+/// be decoded are silent recordings there, never mixed in).
+fn babble_pool(engine: bool, corpus: &Corpus, condition: Condition) -> BabblePool {
+    if !engine || !condition.needs_babble() {
+        return BabblePool::default();
+    }
+    let signals = corpus
+        .items
+        .par_iter()
+        .map(|item| load_audio(&item.audio).map_or_else(|_| Vec::new(), |a| a.samples))
+        .collect();
+    BabblePool::new(signals)
+}
+
 fn evaluate_item(
     model: Option<&Model>,
-    item: &CorpusItem,
+    (index, item): (usize, &CorpusItem),
     opts: &EvalOptions,
     systems: &[System],
+    input: &EngineInput,
 ) -> Result<FileEval, SkippedFile> {
     let reference = reference_track(item, opts.fps, opts.style).map_err(|e| SkippedFile {
         path: item.labels.clone(),
@@ -194,7 +257,15 @@ fn evaluate_item(
         .map(|system| match system {
             System::Engine => {
                 let model = model.expect("the engine is a system only with a model");
-                engine_outcome(model, item, opts.fps, &reference.frames, &mut warnings)
+                let file = (index, item);
+                engine_outcome(
+                    model,
+                    file,
+                    input,
+                    opts.fps,
+                    &reference.frames,
+                    &mut warnings,
+                )
             }
             System::CueFiles(dir) => cue_file_outcome(dir, item, opts.fps, &reference.frames),
         })
@@ -209,11 +280,12 @@ fn evaluate_item(
     })
 }
 
-/// Decodes the audio, runs the streaming engine over it (push, then finish) and scores the
-/// frames it emits.
+/// Decodes the audio, applies the condition, runs the streaming engine over it (push, then
+/// finish) and scores the frames it emits.
 fn engine_outcome(
     model: &Model,
-    item: &CorpusItem,
+    (index, item): (usize, &CorpusItem),
+    input: &EngineInput,
     fps: u32,
     reference: &[Viseme],
     warnings: &mut Vec<String>,
@@ -227,7 +299,11 @@ fn engine_outcome(
         fps,
         input_rate: audio.sample_rate,
     };
-    let events = match sync_samples(model, config, &audio.samples) {
+    let samples = match input.prepare(index, item, audio.samples) {
+        Ok(samples) => samples,
+        Err(e) => return Outcome::Failed(e),
+    };
+    let events = match sync_samples(model, config, &samples) {
         Ok(events) => events,
         Err(e) => return Outcome::Failed(format!("{}: {e}", item.audio.display())),
     };

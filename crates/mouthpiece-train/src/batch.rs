@@ -142,9 +142,10 @@ mod tests {
     use crate::dataset::Utterance;
 
     fn data() -> Dataset {
-        let utt = |steps: usize, base: f32| Utterance {
+        let utt = |steps: usize, base: f32, source: usize| Utterance {
             name: format!("u{steps}"),
             speaker: "s".into(),
+            source,
             features: (0..(steps + TAIL_FRAMES))
                 .map(|t| base + t as f32)
                 .collect(),
@@ -152,7 +153,7 @@ mod tests {
         };
         Dataset {
             dim: 1,
-            utterances: vec![utt(5, 0.0), utt(3, 100.0)],
+            utterances: vec![utt(5, 0.0, 0), utt(3, 100.0, 1)],
         }
     }
 

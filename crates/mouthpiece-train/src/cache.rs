@@ -5,7 +5,8 @@
 //! number of trailing silence frames, and a *fingerprint of the feature code*: the features of a
 //! fixed synthetic signal computed by this build. A change to the engine's feature code or
 //! configuration therefore misses the cache instead of serving stale features. Entries are
-//! written to a temporary file and renamed, so a crash never leaves a half-written entry.
+//! written to a temporary file and renamed, so a crash never leaves a half-written entry in
+//! place.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -53,6 +54,16 @@ impl FeatureCache {
         hex(&h.finalize())
     }
 
+    /// The key of the features of a perturbed copy of an audio file: the file's bytes and the
+    /// exact name of the perturbation.
+    pub fn key_variant(&self, audio_bytes: &[u8], variant: &str) -> String {
+        let mut h = self.prefix.clone();
+        h.update(audio_bytes);
+        h.update(b"\0variant\0");
+        h.update(variant.as_bytes());
+        hex(&h.finalize())
+    }
+
     /// The cached matrix for `key`, if present and intact.
     pub fn get(&self, key: &str) -> Option<FeatureMatrix> {
         let bytes = std::fs::read(self.path(key)).ok()?;
@@ -64,8 +75,9 @@ impl FeatureCache {
         let path = self.path(key);
         let tmp = path.with_extension(format!("tmp{}", std::process::id()));
         let mut file = std::fs::File::create(&tmp)?;
+        // No fsync: a cache entry lost or cut short by a power failure is detected (its length
+        // is checked) and recomputed, and syncing thousands of entries cost minutes.
         file.write_all(&encode(features))?;
-        file.sync_all()?;
         std::fs::rename(&tmp, &path)
     }
 
@@ -144,6 +156,11 @@ mod tests {
         cache.put(&key, &m).unwrap();
         assert_eq!(cache.get(&key), Some(m));
         assert_ne!(cache.key(b"audio2"), key);
+        assert_ne!(cache.key_variant(b"audio", "speed 1.1"), key);
+        assert_ne!(
+            cache.key_variant(b"audio", "speed 1.1"),
+            cache.key_variant(b"audio", "speed 0.9")
+        );
         let other_tail = FeatureCache::new(&dir, &config, 31).unwrap();
         assert_ne!(other_tail.key(b"audio"), key);
         let mut other = config.clone();

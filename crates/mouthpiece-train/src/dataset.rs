@@ -9,7 +9,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::animator::AnimatorStyle;
-use mouthpiece_core::features::{extract_features, FeatureConfig, FeatureMatrix};
+use mouthpiece_core::features::{
+    extract_warped_features, FeatureConfig, FeatureMatrix, VocalTractWarp,
+};
 use mouthpiece_io::audio::decode_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem};
 use rayon::prelude::*;
@@ -32,6 +34,10 @@ pub struct Utterance {
     pub name: String,
     /// Speaker id (the item's parent folder or manifest entry).
     pub speaker: String,
+    /// The index in its dataset of the recording it was made from: its own for a recording, the
+    /// original's for a perturbed copy (see [`crate::copies`]). Each epoch trains on one
+    /// utterance per source.
+    pub source: usize,
     /// `(labels.len() + TAIL_FRAMES) × dim` values, row-major.
     pub features: Vec<f32>,
     /// The 12-set viseme index of each 10 ms step of the audio: the 24 fps reference track
@@ -212,7 +218,8 @@ pub fn load_corpus(corpus: &Corpus, opts: &LoadOptions<'_>) -> (Dataset, DataSum
         }));
     for (item, result) in corpus.items.iter().zip(results) {
         match result {
-            Ok(loaded) => {
+            Ok(mut loaded) => {
+                loaded.utterance.source = data.utterances.len();
                 *summary.speakers.entry(item.speaker.clone()).or_default() += 1;
                 *summary
                     .label_kinds
@@ -267,6 +274,7 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, String
     let utterance = Utterance {
         name: item.rel.display().to_string(),
         speaker: item.speaker.clone(),
+        source: 0,
         features: features.data,
         labels,
     };
@@ -283,6 +291,17 @@ pub fn compute_features(
     path: &Path,
     config: &FeatureConfig,
 ) -> Result<(FeatureMatrix, Vec<String>), String> {
+    let (samples, warnings) = decode_samples(bytes, path, config)?;
+    Ok((features_with_tail(&samples, config)?, warnings))
+}
+
+/// Decodes `bytes` (the file at `path`) to samples at the features' rate, with the decoder's
+/// warnings.
+pub fn decode_samples(
+    bytes: &[u8],
+    path: &Path,
+    config: &FeatureConfig,
+) -> Result<(Vec<f32>, Vec<String>), String> {
     let ext = path.extension().and_then(|e| e.to_str());
     let audio = decode_audio(bytes, ext, &path.display().to_string()).map_err(|e| e.to_string())?;
     if audio.sample_rate != config.sample_rate {
@@ -291,7 +310,7 @@ pub fn compute_features(
             audio.sample_rate, config.sample_rate
         ));
     }
-    Ok((features_with_tail(&audio.samples, config)?, audio.warnings))
+    Ok((audio.samples, audio.warnings))
 }
 
 /// Features of `samples` followed by [`TAIL_FRAMES`] hops of silence.
@@ -299,10 +318,19 @@ pub fn features_with_tail(
     samples: &[f32],
     config: &FeatureConfig,
 ) -> Result<FeatureMatrix, String> {
+    warped_features_with_tail(samples, config, VocalTractWarp::NONE)
+}
+
+/// [`features_with_tail`] through a warped filterbank (augmentation).
+pub fn warped_features_with_tail(
+    samples: &[f32],
+    config: &FeatureConfig,
+    warp: VocalTractWarp,
+) -> Result<FeatureMatrix, String> {
     let steps = samples.len().div_ceil(config.hop);
     let mut padded = samples.to_vec();
     padded.resize((steps + TAIL_FRAMES) * config.hop, 0.0);
-    extract_features(config, &padded).map_err(|e| e.to_string())
+    extract_warped_features(config, &padded, warp).map_err(|e| e.to_string())
 }
 
 /// Refuses label files that cannot belong to the audio: empty audio, or a track that ends well
@@ -346,12 +374,14 @@ pub fn hold_out(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mouthpiece_core::features::extract_features;
 
     #[test]
     fn norm_stats_ignore_the_tail_and_floor_the_std() {
         let u = Utterance {
             name: "a".into(),
             speaker: "s".into(),
+            source: 0,
             // Two audio frames of dim 2, then a tail frame that must not count.
             features: vec![1.0, 5.0, 3.0, 5.0, 100.0, 100.0],
             labels: vec![0, 0],

@@ -39,6 +39,7 @@ pub mod adam;
 pub mod batch;
 pub mod cache;
 pub mod checkpoint;
+pub mod copies;
 pub mod dataset;
 pub mod export;
 pub mod network;
@@ -46,7 +47,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod recipe;
 pub mod recurrence;
-pub mod rng;
+pub use mouthpiece_perturb::rng;
 pub mod trainer;
 
 pub use dataset::{DataSummary, Dataset, NormStats, Utterance};

@@ -13,6 +13,7 @@ use sha2::{Digest, Sha256};
 
 use crate::cache::FeatureCache;
 use crate::checkpoint::{self, RunIdentity};
+use crate::copies::add_copies;
 use crate::dataset::{
     hold_out, load_corpus, DataSummary, Dataset, LoadOptions, NormStats, TAIL_FRAMES,
 };
@@ -311,8 +312,18 @@ fn load_data(
     };
     // Loading is embarrassingly parallel: use every core whatever the training thread count.
     let pool = rayon::ThreadPoolBuilder::new().build()?;
-    let (train_set, train_summary) = pool.install(|| load_corpus(&train_corpus, &opts));
+    let (mut train_set, train_summary) = pool.install(|| load_corpus(&train_corpus, &opts));
     let (val_set, val_summary) = pool.install(|| load_corpus(&val_corpus, &opts));
+    if let Some(spec) = &job.recipe.augment {
+        let copies = pool
+            .install(|| add_copies(&mut train_set, &train_corpus, &opts, spec, job.seed))
+            .map_err(anyhow::Error::msg)?;
+        observer.info(&format!(
+            "augmentation: {} perturbed copies ({} from the feature cache); each epoch trains \
+             on one version of every recording",
+            copies.added, copies.cache_hits
+        ));
+    }
     for (what, summary) in [("training", &train_summary), ("validation", &val_summary)] {
         observer.info(&format!("{what}: {}", summary.line()));
         if summary.cache_hits > 0 {

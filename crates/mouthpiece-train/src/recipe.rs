@@ -1,5 +1,6 @@
 //! Named training recipes: every hyper-parameter of a run, recorded in the model's provenance.
 
+use mouthpiece_perturb::AugmentSpec;
 use serde::{Deserialize, Serialize};
 
 /// Everything that decides how a model is trained, apart from the data and the seed.
@@ -30,6 +31,10 @@ pub struct Recipe {
     pub chunk_steps: Option<usize>,
     /// Rescale gradients whose global L2 norm exceeds this (`None`: no clipping, the paper).
     pub grad_clip: Option<f32>,
+    /// Signal-level augmentation: perturbed copies of every training recording (`None`: the
+    /// recordings as they are, the paper).
+    #[serde(default)]
+    pub augment: Option<AugmentSpec>,
 }
 
 fn constant_rate() -> f64 {
@@ -57,6 +62,7 @@ impl Recipe {
             patience: 20,
             chunk_steps: None,
             grad_clip: None,
+            augment: None,
         }
     }
 
@@ -111,6 +117,13 @@ impl Recipe {
         }
         if self.grad_clip.is_some_and(|c| c.is_nan() || c <= 0.0) {
             return fail("grad_clip must be positive");
+        }
+        if self
+            .augment
+            .as_ref()
+            .is_some_and(|a| a.copies == 0 || a.copies > crate::copies::MAX_COPIES)
+        {
+            return fail("augment.copies must be 1 to 16");
         }
         Ok(())
     }

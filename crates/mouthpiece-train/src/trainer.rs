@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::adam::{clip_global_norm, Adam};
 use crate::batch::{build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment};
+use crate::copies::choose_copies;
 use crate::dataset::{Dataset, NormStats};
 use crate::network::{weighted_cross_entropy, Network};
 use crate::recipe::Recipe;
@@ -219,6 +220,7 @@ fn train_epoch(
     } = schedule;
     let epoch = state.epochs_done as u64;
     state.adam.learning_rate = recipe.learning_rate_at(state.epochs_done);
+    let segs = &choose_copies(data, segs, &mut Rng::derive(seed, "copies", epoch));
     let plan = plan_epoch(
         segs,
         recipe.batch_size,

@@ -40,6 +40,7 @@ fn generated(n: usize, seed: u64) -> Dataset {
             Utterance {
                 name: format!("gen{i}"),
                 speaker: "gen".into(),
+                source: i,
                 features,
                 labels,
             }
@@ -61,6 +62,7 @@ fn tiny_recipe() -> Recipe {
         patience: 10,
         chunk_steps: None,
         grad_clip: Some(5.0),
+        augment: None,
     }
 }
 

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::mfcc::MelFilterbank;
+use super::mfcc::{MelFilterbank, VocalTractWarp};
 
 /// A configuration value the feature pipeline cannot work with.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
@@ -108,7 +108,7 @@ impl FeatureConfig {
         self.validate_framing()?;
         self.validate_spectral()?;
         self.conditioner.validate(self.sample_rate)?;
-        MelFilterbank::new(self).map(|_| ())
+        MelFilterbank::new(self, &VocalTractWarp::NONE).map(|_| ())
     }
 
     fn validate_framing(&self) -> Result<(), FeatureConfigError> {

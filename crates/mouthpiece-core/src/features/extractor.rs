@@ -3,7 +3,7 @@
 use super::conditioner::InputConditioner;
 use super::config::{FeatureConfig, FeatureConfigError};
 use super::delta::DeltaWindow;
-use super::mfcc::MfccFrontEnd;
+use super::mfcc::{MfccFrontEnd, VocalTractWarp};
 
 /// Streaming features: push samples in chunks of any size, get feature frames as soon as they are
 /// complete. Frame t comes out during the push that delivers sample
@@ -25,11 +25,20 @@ pub struct FeatureExtractor {
 impl FeatureExtractor {
     /// Validates `config` and allocates every buffer.
     pub fn new(config: &FeatureConfig) -> Result<Self, FeatureConfigError> {
+        Self::with_warp(config, VocalTractWarp::NONE)
+    }
+
+    /// An extractor whose filterbank is moved by `warp`: for training-time augmentation only
+    /// (models are always run with [`new`](Self::new)).
+    pub fn with_warp(
+        config: &FeatureConfig,
+        warp: VocalTractWarp,
+    ) -> Result<Self, FeatureConfigError> {
         config.validate()?;
         let mut extractor = Self {
             config: config.clone(),
             conditioner: InputConditioner::new(&config.conditioner, config.sample_rate)?,
-            front: MfccFrontEnd::new(config)?,
+            front: MfccFrontEnd::new(config, &warp)?,
             buf: vec![0.0; config.window + 1],
             fill: 0,
             base: vec![0.0; config.base_dim()],
@@ -117,7 +126,16 @@ pub fn extract_features(
     config: &FeatureConfig,
     samples: &[f32],
 ) -> Result<FeatureMatrix, FeatureConfigError> {
-    let mut extractor = FeatureExtractor::new(config)?;
+    extract_warped_features(config, samples, VocalTractWarp::NONE)
+}
+
+/// [`extract_features`] through a warped filterbank (training-time augmentation).
+pub fn extract_warped_features(
+    config: &FeatureConfig,
+    samples: &[f32],
+    warp: VocalTractWarp,
+) -> Result<FeatureMatrix, FeatureConfigError> {
+    let mut extractor = FeatureExtractor::with_warp(config, warp)?;
     let frames = samples.len().div_ceil(config.hop);
     let dim = extractor.dim();
     let mut data = Vec::with_capacity(frames * dim);

@@ -33,16 +33,22 @@ pub(crate) struct MelFilterbank {
 
 impl MelFilterbank {
     /// Filter edges equally spaced in mel from f_min to f_max; each triangle is linear in Hz
-    /// between its edges, peak 1 at its centre, evaluated at every bin frequency k·sr/fft_size.
-    pub(crate) fn new(config: &FeatureConfig) -> Result<Self, FeatureConfigError> {
+    /// between its edges, peak 1 at its centre, evaluated at every bin frequency k·sr/fft_size
+    /// (moved by `warp`, which is the identity for the engine).
+    pub(crate) fn new(
+        config: &FeatureConfig,
+        warp: &VocalTractWarp,
+    ) -> Result<Self, FeatureConfigError> {
         let edges = Self::edges_hz(config);
         let bin_hz = f64::from(config.sample_rate) / config.fft_size as f64;
         let n_bins = config.fft_size / 2 + 1;
+        let nyquist = f64::from(config.sample_rate) / 2.0;
         let mut first = Vec::with_capacity(config.n_mels);
         let mut weights = Vec::with_capacity(config.n_mels);
         for (j, e) in edges.windows(3).enumerate() {
             let w: Vec<f64> = (0..n_bins)
-                .map(|k| triangle(k as f64 * bin_hz, e[0], e[1], e[2]))
+                .map(|k| warp.apply(k as f64 * bin_hz, nyquist))
+                .map(|f| triangle(f, e[0], e[1], e[2]))
                 .collect();
             let Some(lo) = w.iter().position(|&v| v > 0.0) else {
                 return Err(FeatureConfigError {
@@ -71,6 +77,49 @@ impl MelFilterbank {
         for ((o, &lo), w) in out.iter_mut().zip(&self.first).zip(&self.weights) {
             let e: f64 = w.iter().zip(&power[lo..]).map(|(a, b)| a * b).sum();
             *o = e.max(LOG_FLOOR).ln();
+        }
+    }
+}
+
+/// Vocal-tract-length perturbation (Jaitly & Hinton 2013): the filterbank reads the spectrum at
+/// frequencies scaled by α, piecewise linearly so that the Nyquist frequency stays in place. A
+/// training-time augmentation that makes one speaker sound like speakers with longer or shorter
+/// vocal tracts; the engine always uses α = 1, which leaves the filterbank bit-identical.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VocalTractWarp {
+    alpha: f64,
+}
+
+impl VocalTractWarp {
+    /// No warp: the engine's filterbank.
+    pub const NONE: VocalTractWarp = VocalTractWarp { alpha: 1.0 };
+    /// Above this share of the Nyquist frequency (divided by α when α > 1) the warp bends back
+    /// towards the identity, so no band is read from beyond the spectrum.
+    const KNEE: f64 = 0.8;
+
+    /// A warp by `alpha`, which must lie in [0.7, 1.4] (the usual range is 0.9–1.1).
+    pub fn new(alpha: f64) -> Option<VocalTractWarp> {
+        (0.7..=1.4)
+            .contains(&alpha)
+            .then_some(VocalTractWarp { alpha })
+    }
+
+    /// The factor α.
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    fn apply(&self, f: f64, nyquist: f64) -> f64 {
+        let a = self.alpha;
+        if a == 1.0 {
+            return f;
+        }
+        let knee = Self::KNEE * nyquist * a.min(1.0) / a;
+        if f <= knee {
+            f * a
+        } else {
+            // The straight line from (knee, a·knee) to (nyquist, nyquist).
+            a * knee + (nyquist - a * knee) * (f - knee) / (nyquist - knee)
         }
     }
 }
@@ -112,7 +161,10 @@ impl fmt::Debug for MfccFrontEnd {
 
 impl MfccFrontEnd {
     /// `config` must already be valid.
-    pub(crate) fn new(config: &FeatureConfig) -> Result<Self, FeatureConfigError> {
+    pub(crate) fn new(
+        config: &FeatureConfig,
+        warp: &VocalTractWarp,
+    ) -> Result<Self, FeatureConfigError> {
         let fft = RealFftPlanner::<f64>::new().plan_fft_forward(config.fft_size);
         Ok(Self {
             window: hamming(config.window),
@@ -122,7 +174,7 @@ impl MfccFrontEnd {
             scratch: fft.make_scratch_vec(),
             fft,
             power: vec![0.0; config.fft_size / 2 + 1],
-            mel: MelFilterbank::new(config)?,
+            mel: MelFilterbank::new(config, warp)?,
             log_mel: vec![0.0; config.n_mels],
             dct: dct_ii_ortho(config.n_mfcc, config.n_mels),
             lifter: sinusoidal_lifter(config.n_mfcc, f64::from(config.lifter)),
@@ -209,7 +261,7 @@ mod tests {
 
     fn front() -> (FeatureConfig, MfccFrontEnd) {
         let c = FeatureConfig::default();
-        let f = MfccFrontEnd::new(&c).unwrap();
+        let f = MfccFrontEnd::new(&c, &VocalTractWarp::NONE).unwrap();
         (c, f)
     }
 
@@ -266,11 +318,47 @@ mod tests {
     #[test]
     fn filters_are_positive_on_their_support_only() {
         let (c, _) = front();
-        let bank = MelFilterbank::new(&c).unwrap();
+        let bank = MelFilterbank::new(&c, &VocalTractWarp::NONE).unwrap();
         assert_eq!(bank.weights.len(), 26);
         for w in &bank.weights {
             assert!(w.iter().all(|&v| v > 0.0 && v <= 1.0));
         }
         assert_eq!(bank.first[0], 1);
+    }
+
+    #[test]
+    fn warp_scales_low_frequencies_and_keeps_nyquist() {
+        let n = 8000.0;
+        for alpha in [0.9, 1.1] {
+            let w = VocalTractWarp::new(alpha).unwrap();
+            assert!((w.apply(1000.0, n) - 1000.0 * alpha).abs() < 1e-9);
+            assert!((w.apply(n, n) - n).abs() < 1e-9);
+            // Monotonic, so filters keep their order.
+            let f: Vec<f64> = (0..=80).map(|k| w.apply(k as f64 * 100.0, n)).collect();
+            assert!(f.windows(2).all(|p| p[1] > p[0]));
+        }
+        assert_eq!(VocalTractWarp::NONE.apply(1234.5, n), 1234.5);
+        assert!(VocalTractWarp::new(2.0).is_none());
+    }
+
+    #[test]
+    fn a_tone_moves_to_a_higher_band_when_alpha_exceeds_one() {
+        // With α > 1 the filterbank weight at frequency f is the one the engine gives α·f, so a
+        // tone at the centre of band 10 lands in a higher band: formants move up, as for a
+        // speaker with a shorter vocal tract.
+        let c = FeatureConfig::default();
+        let edges = MelFilterbank::edges_hz(&c);
+        let hz = edges[11];
+        let mut f = MfccFrontEnd::new(&c, &VocalTractWarp::new(1.15).unwrap()).unwrap();
+        let sr = f64::from(c.sample_rate);
+        let tone: Vec<f32> = (0..=c.window)
+            .map(|n| (0.5 * (2.0 * PI * hz * n as f64 / sr).sin()) as f32)
+            .collect();
+        f.power_spectrum(&tone);
+        f.mel.log_energies(&f.power, &mut f.log_mel);
+        let peak = (0..c.n_mels)
+            .max_by(|&a, &b| f.log_mel[a].total_cmp(&f.log_mel[b]))
+            .unwrap();
+        assert!(peak > 10, "peak in band {peak}");
     }
 }

@@ -52,6 +52,9 @@
 //! emitted as soon as base frame t + 2 exists. [`extract_features`] gives a finite buffer its
 //! last frames by pushing zeros after it, so it is exactly a prefix-padded stream.
 //!
+//! Training may move the filterbank by a vocal-tract-length warp ([`VocalTractWarp`],
+//! [`extract_warped_features`]); the engine never does.
+//!
 //! # Latency
 //!
 //! Frame t depends on input up to the end of window t + 2: 2·10 ms + 12.5 ms = 32.5 ms past the
@@ -74,4 +77,5 @@ pub mod synth;
 
 pub use conditioner::{soft_limit, InputConditioner};
 pub use config::{ConditionerConfig, FeatureConfig, FeatureConfigError};
-pub use extractor::{extract_features, FeatureExtractor, FeatureMatrix};
+pub use extractor::{extract_features, extract_warped_features, FeatureExtractor, FeatureMatrix};
+pub use mfcc::VocalTractWarp;

@@ -13,6 +13,7 @@ use mouthpiece_eval::plot::{write_confusion12, write_confusion_class};
 use mouthpiece_eval::report::confusion_text;
 use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, System};
 use mouthpiece_io::corpus::{scan_corpora, CorpusOptions};
+use mouthpiece_perturb::Condition;
 
 use crate::model_source::{describe_source, load_model};
 
@@ -48,6 +49,12 @@ pub struct EvalArgs {
     /// Scoring and output frame rate: 24 (the convention), 25, 30 or 60.
     #[arg(long, default_value_t = 24)]
     fps: u32,
+    /// Put the engine's input through a listening condition first: white20 or babble20 (noise at
+    /// that SNR in dB; babble is mixed from the other files), reverb0.6 (a room with that RT60
+    /// in s), phone (the 300–3400 Hz telephone band), or clean. --compare files are scored as
+    /// they are.
+    #[arg(long, default_value = "clean", value_name = "CONDITION")]
+    degrade: Condition,
     /// Print the report as JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -80,6 +87,7 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         fps: args.fps,
         style: args.style,
         compare: args.compare.clone(),
+        condition: args.degrade,
     };
     let progress = progress_bar(corpus.items.len(), args.quiet);
     let report = evaluate_with_progress(model.as_ref(), &corpus, &opts, &|_| progress.inc(1))?;
@@ -88,7 +96,7 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         true => None,
         false => Some(describe_source(args.model.as_deref())),
     };
-    print_report(&report, source.as_deref(), args.json)?;
+    print_report(&report, source.as_deref(), args.degrade, args.json)?;
     if let Some(dir) = &args.plots {
         write_plots(&report, dir)?;
     }
@@ -98,14 +106,23 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
     })
 }
 
-fn print_report(report: &EvalReport, model: Option<&str>, json: bool) -> Result<()> {
+fn print_report(
+    report: &EvalReport,
+    model: Option<&str>,
+    condition: Condition,
+    json: bool,
+) -> Result<()> {
     if json {
         let mut value = report.to_json();
         value["model"] = model.into();
+        value["condition"] = condition.to_string().into();
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         if let Some(model) = model {
             println!("model: {model}");
+        }
+        if condition != Condition::Clean {
+            println!("condition: {condition} (the engine's input; --compare files as they are)");
         }
         print!("{}", report.to_text());
     }

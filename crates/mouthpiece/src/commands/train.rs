@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use clap::Args;
 use mouthpiece_core::animator::AnimatorStyle;
+use mouthpiece_perturb::AugmentSpec;
 use mouthpiece_train::checkpoint;
 use mouthpiece_train::progress::{format_duration, ProgressObserver};
 use mouthpiece_train::recipe::{Recipe, RECIPE_NAMES};
@@ -58,6 +59,10 @@ pub struct TrainArgs {
     /// normalisation and size are kept.
     #[arg(long, value_name = "MODEL")]
     init: Option<PathBuf>,
+    /// Signal augmentation, overriding the recipe's: a comma-separated list of speed, vtlp,
+    /// noise, reverb, phone, optionally copies=N (perturbed copies per recording), or none.
+    #[arg(long, value_name = "LIST")]
+    augment: Option<String>,
     /// Rule-animator style that turns phone labels into target tracks: default or smooth.
     #[arg(long, default_value = "default")]
     style: AnimatorStyle,
@@ -75,7 +80,10 @@ pub struct TrainArgs {
 pub fn run(args: TrainArgs) -> Result<ExitCode> {
     check_output(&args)?;
     configure_process(args.threads);
-    let recipe = Recipe::named(&args.recipe).expect("clap restricts the names");
+    let mut recipe = Recipe::named(&args.recipe).expect("clap restricts the names");
+    if let Some(list) = &args.augment {
+        recipe.augment = AugmentSpec::parse(list).map_err(anyhow::Error::msg)?;
+    }
     let job = TrainJob {
         corpora: args.corpora.clone(),
         val_corpora: args.val.clone(),

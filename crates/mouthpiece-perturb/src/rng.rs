@@ -1,5 +1,6 @@
-//! The trainer's only source of randomness: a small seeded generator whose state is one `u64`,
-//! so checkpoints can store it and results do not depend on another crate's algorithm choices.
+//! The only source of randomness of training and of the perturbations: a small seeded generator
+//! whose state is one `u64`, so checkpoints can store it and results do not depend on another
+//! crate's algorithm choices.
 
 use serde::{Deserialize, Serialize};
 
@@ -45,6 +46,19 @@ impl Rng {
     /// used here).
     pub fn below(&mut self, n: usize) -> usize {
         ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + self.next_f32() * (hi - lo)
+    }
+
+    /// A standard normal value (Box–Muller; one of the pair is discarded).
+    pub fn gaussian(&mut self) -> f32 {
+        let u1 = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let u2 = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let r = (-2.0 * (1.0 - u1).ln()).sqrt();
+        (r * (2.0 * std::f64::consts::PI * u2).cos()) as f32
     }
 
     /// Uniform in [−bound, bound).

@@ -1,0 +1,102 @@
+//! `mouthpiece train` end to end on the repository's LibriVox fixture (five files with
+//! forced-aligned phones): what it writes, what it refuses, resuming, determinism, and signal
+//! augmentation.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use mouthpiece_core::Model;
+
+fn corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/librivox")
+}
+
+fn train(out: &Path, extra: &[&str]) -> Output {
+    let corpus = corpus();
+    let mut args = vec![
+        "train",
+        corpus.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--recipe",
+        "paper",
+    ];
+    args.extend_from_slice(extra);
+    Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+#[test]
+fn trains_a_usable_model_and_refuses_to_overwrite_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    let out = train(&model, &["--epochs", "2"]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("best epoch"), "{}", text(&out));
+    let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    assert_eq!(loaded.metadata().hidden, 200);
+    assert_eq!(loaded.metadata().shift, 6);
+    let provenance = serde_json::to_string(&loaded.metadata().provenance).unwrap();
+    assert!(provenance.contains("\"paper\""), "{provenance}");
+
+    let again = train(&model, &["--epochs", "2"]);
+    assert!(!again.status.success());
+    assert!(text(&again).contains("--force"), "{}", text(&again));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bytes_and_resume_continues() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (
+        dir.path().join("a.safetensors"),
+        dir.path().join("b.safetensors"),
+    );
+    assert!(train(&a, &["--epochs", "2", "--seed", "4"])
+        .status
+        .success());
+    // b: one epoch, then resumed to two.
+    assert!(train(&b, &["--epochs", "1", "--seed", "4"])
+        .status
+        .success());
+    let resumed = train(&b, &["--epochs", "2", "--seed", "4", "--resume"]);
+    assert!(resumed.status.success(), "{}", text(&resumed));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+#[test]
+fn augmentation_adds_copies_and_is_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("aug.safetensors");
+    let out = train(
+        &model,
+        &[
+            "--epochs",
+            "1",
+            "--augment",
+            "speed,vtlp,noise,reverb,phone,copies=2",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    let recipe = &loaded.metadata().provenance["recipe"];
+    assert_eq!(recipe["augment"]["copies"], 2, "{recipe}");
+
+    let bad = train(&dir.path().join("x.safetensors"), &["--augment", "echo"]);
+    assert!(!bad.status.success());
+    assert!(
+        text(&bad).contains("unknown perturbation \"echo\""),
+        "{}",
+        text(&bad)
+    );
+}
