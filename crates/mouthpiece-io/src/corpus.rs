@@ -750,11 +750,14 @@ pub enum ShapeError {
 /// Shape names to 12-set visemes through the detected chart's representatives; Preston Blair
 /// names are tried when neither the 12-set nor Rhubarb fits.
 pub fn shapes_to_visemes<S: AsRef<str>>(shapes: &[S]) -> Result<Vec<Viseme>, ShapeError> {
-    if let Some(set) = detect_set(shapes) {
-        return Ok(shapes
+    let in_set = detect_set(shapes).and_then(|set| {
+        shapes
             .iter()
-            .map(|s| set.representative(s.as_ref()).expect("detected set"))
-            .collect());
+            .map(|s| set.representative(s.as_ref()))
+            .collect::<Option<Vec<_>>>()
+    });
+    if let Some(frames) = in_set {
+        return Ok(frames);
     }
     let from_pb =
         |s: &str| preston_blair_to_rhubarb(s).and_then(|l| VisemeSet::Rhubarb.representative(l));
@@ -769,7 +772,9 @@ pub fn shapes_to_visemes<S: AsRef<str>>(shapes: &[S]) -> Result<Vec<Viseme>, Sha
         return Err(ShapeError::Unknown(odd.to_string()));
     }
     // All known, so some name shares no chart with the first one.
-    let first = names[0];
+    let Some(&first) = names.first() else {
+        return Ok(Vec::new());
+    };
     let same_chart = |a: &str, b: &str| {
         detect_set(&[a, b]).is_some() || (from_pb(a).is_some() && from_pb(b).is_some())
     };

@@ -17,7 +17,9 @@ pub mod cues;
 #[warn(missing_docs)]
 pub mod labels;
 
-pub use audio::{decode_audio, load_audio, resample_to_16k, Audio, AudioError};
+pub use audio::{
+    decode_audio, load_audio, resample_to_16k, stream_audio, Audio, AudioError, AudioInfo,
+};
 pub use cues::{
     read_cues, read_cues_file, sample_at_frames, validate_shapes, write_cues, Cue, CueError,
     CueFormat, CueTrack, ReadOptions, WriteOptions,

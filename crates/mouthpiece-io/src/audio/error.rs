@@ -31,6 +31,14 @@ pub enum AudioError {
          (convert the file, e.g. to 16-bit WAV)"
     )]
     UnsupportedCodec { name: String, codec: String },
+    /// The container was recognised, but its header is invalid, damaged or cut short.
+    #[error("{name}: {format} file with an invalid or damaged header: {detail}")]
+    BadHeader {
+        name: String,
+        /// The container as recognised (`WAV`, `FLAC`, `Ogg`, `MP3`).
+        format: String,
+        detail: String,
+    },
     /// The stream is damaged before any audio could be decoded.
     #[error("{name}: corrupt audio stream, no audio could be decoded: {detail}")]
     Corrupt { name: String, detail: String },
@@ -50,6 +58,21 @@ pub enum AudioError {
         time_s: f64,
         /// `NaN`, `inf` or `-inf`.
         value: String,
+    },
+    /// A float sample is finite but far beyond full scale (over [`MAX_SAMPLE`](super::MAX_SAMPLE)
+    /// in magnitude): broken data, not audio.
+    #[error(
+        "{name}: sample {frame} (at {time_s:.4} s, channel {channel}) is {value:e}, over {max} \
+         times full scale; the file's float data is invalid",
+        max = super::MAX_SAMPLE
+    )]
+    OutOfRange {
+        name: String,
+        /// Frame index at the source rate.
+        frame: usize,
+        channel: usize,
+        time_s: f64,
+        value: f32,
     },
     /// The sample rate is missing or outside the range speech can be analysed at.
     #[error(

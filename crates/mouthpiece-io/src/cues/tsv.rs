@@ -44,7 +44,9 @@ fn parse_line<'a>(
     let time = time.trim();
     let t: f64 = time
         .parse()
-        .map_err(|_| CueError::syntax(name, line, format!("bad time {time:?}")))?;
+        .ok()
+        .filter(|t: &f64| t.is_finite())
+        .ok_or_else(|| CueError::syntax(name, line, format!("bad time {time:?}")))?;
     let shape = shape.trim();
     if shape.is_empty() || shape.contains('\t') {
         return Err(CueError::syntax(
@@ -77,6 +79,8 @@ mod tests {
             ("0.05\tX\n0.20\tX\n", "a.tsv:1: the first cue starts"),
             ("", "a.tsv:1: no cues"),
             ("0.00\t\n", "a.tsv:1: expected one shape"),
+            ("0.00\tX\nNaN\tB\n1.00\tX\n", "a.tsv:2: bad time \"NaN\""),
+            ("0.00\tX\ninf\tB\n", "a.tsv:2: bad time \"inf\""),
         ];
         for (text, want) in cases {
             let err = read_cues(text, CueFormat::Tsv, "a.tsv")
