@@ -63,6 +63,11 @@ pub struct TrainArgs {
     /// noise, reverb, phone, optionally copies=N (perturbed copies per recording), or none.
     #[arg(long, value_name = "LIST")]
     augment: Option<String>,
+    /// Override one recipe field (repeatable), e.g. --set shift=4 --set chunk_steps=100
+    /// --set lr_decay=0.95; values are JSON (numbers, null, …). The fields are those
+    /// `mouthpiece info` shows under the model's recipe.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    set: Vec<String>,
     /// Rule-animator style that turns phone labels into target tracks: default or smooth.
     #[arg(long, default_value = "default")]
     style: AnimatorStyle,
@@ -84,6 +89,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
     if let Some(list) = &args.augment {
         recipe.augment = AugmentSpec::parse(list).map_err(anyhow::Error::msg)?;
     }
+    let recipe = override_fields(recipe, &args.set)?;
     let job = TrainJob {
         corpora: args.corpora.clone(),
         val_corpora: args.val.clone(),
@@ -105,6 +111,29 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
     progress.finish();
     print_summary(&report?, &args);
     Ok(ExitCode::SUCCESS)
+}
+
+/// The recipe with `FIELD=VALUE` overrides applied (through its JSON form, so every field can
+/// be set and unknown ones are refused).
+fn override_fields(recipe: Recipe, sets: &[String]) -> Result<Recipe> {
+    if sets.is_empty() {
+        return Ok(recipe);
+    }
+    let mut value = serde_json::to_value(&recipe)?;
+    for set in sets {
+        let Some((field, raw)) = set.split_once('=') else {
+            bail!("--set {set:?}: expected FIELD=VALUE");
+        };
+        let Some(slot) = value.get_mut(field.trim()) else {
+            bail!("--set {set:?}: the recipe has no field {:?}", field.trim());
+        };
+        *slot = serde_json::from_str(raw.trim())
+            .unwrap_or_else(|_| serde_json::Value::String(raw.trim().into()));
+    }
+    let mut recipe: Recipe =
+        serde_json::from_value(value).map_err(|e| anyhow::anyhow!("--set: {e}"))?;
+    recipe.name = format!("{}+{}", recipe.name, sets.join("+"));
+    Ok(recipe)
 }
 
 /// Refuses to overwrite a model, or to start over on a checkpoint, unless told to.
