@@ -96,13 +96,18 @@ impl LevelStats {
         self.count += interleaved.len() as u64;
     }
 
+    /// The peak is under −60 dBFS: nothing in the file is audible speech.
+    pub(crate) fn is_silent(&self) -> bool {
+        self.count > 0 && self.peak < SILENCE_PEAK
+    }
+
     /// Warnings for audio that decodes but is unlikely to be what the user meant to animate.
     pub(crate) fn warnings(&self, name: &str) -> Vec<String> {
         let mut warnings = Vec::new();
         if self.count == 0 {
             return warnings;
         }
-        if self.peak < SILENCE_PEAK {
+        if self.is_silent() {
             let level = if self.peak > 0.0 {
                 format!("peak {:.1} dBFS", 20.0 * self.peak.log10())
             } else {

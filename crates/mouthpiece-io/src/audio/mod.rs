@@ -64,6 +64,10 @@ pub struct AudioInfo {
     pub warnings: Vec<String>,
     /// As [`Audio::incomplete`].
     pub incomplete: bool,
+    /// The whole file peaks under −60 dBFS (the warnings say so): there is nothing to animate,
+    /// and a caller should show the rest shape throughout rather than whatever a model makes
+    /// of the noise floor.
+    pub silent: bool,
 }
 
 impl AudioInfo {
@@ -320,6 +324,7 @@ impl<'n> Stage<'n> {
             duration_s: samples as f64 / f64::from(TARGET_RATE),
             warnings,
             incomplete: report.incomplete,
+            silent: self.levels.is_silent(),
         })
     }
 }

@@ -1,9 +1,11 @@
 //! `mouthpiece info`: what a model is and how much latency it adds.
 
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece_core::filter::NOISE_FILTER_LOOKAHEAD;
 
@@ -37,42 +39,64 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
                 "noise_filter": filter_ms,
             },
         });
-        println!("{}", serde_json::to_string_pretty(&value)?);
-        return Ok(ExitCode::SUCCESS);
+        return print(&format!("{}\n", serde_json::to_string_pretty(&value)?));
     }
-    println!("model:        {}", describe_source(args.model.as_deref()));
-    println!("format:       {} v{}", meta.format, meta.format_version);
-    println!(
+    let mut out = String::new();
+    writeln!(
+        out,
+        "model:        {}",
+        describe_source(args.model.as_deref())
+    )?;
+    writeln!(
+        out,
+        "format:       {} v{}",
+        meta.format, meta.format_version
+    )?;
+    writeln!(
+        out,
         "visemes:      {} ({})",
         meta.viseme_set,
         meta.visemes.join(" ")
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "network:      LSTM, {} inputs, {} hidden, shift d = {} steps",
         features.dim(),
         meta.hidden,
         meta.shift
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "features:     {} Hz, {} ms window, {} ms hop, {} MFCC + log energy + deltas",
         features.sample_rate,
         1000 * features.window / features.sample_rate as usize,
         1000 * features.hop / features.sample_rate as usize,
         features.n_mfcc
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "latency:      {:.1} ms algorithmic = {lookahead:.1} feature lookahead + {shift_ms:.1} \
          temporal shift + {filter_ms:.1} noise filter",
         model.latency_ms()
-    );
-    println!("              (delay the audio by this much, plus processing and buffering, to keep lips in sync)");
+    )?;
+    writeln!(out, "              (delay the audio by this much, plus processing and buffering, to keep lips in sync)")?;
     for (key, value) in &meta.provenance {
-        println!(
+        writeln!(
+            out,
             "provenance:   {key}: {}",
             value
                 .as_str()
                 .map_or_else(|| value.to_string(), str::to_string)
-        );
+        )?;
     }
+    print(&out)
+}
+
+/// Writes to standard output, as an error rather than a panic when it is closed (`| head`).
+fn print(text: &str) -> Result<ExitCode> {
+    std::io::stdout()
+        .lock()
+        .write_all(text.as_bytes())
+        .context("cannot write to standard output")?;
     Ok(ExitCode::SUCCESS)
 }

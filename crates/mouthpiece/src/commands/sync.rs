@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mouthpiece_core::{sync_samples, EngineConfig, Model, OwnedVisemeEvent, Viseme, VisemeSet};
-use mouthpiece_io::audio::load_audio;
+use mouthpiece_core::{EngineConfig, LipSync, Model, Viseme, VisemeEvent, VisemeSet};
+use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 use rayon::prelude::*;
 
@@ -158,6 +158,10 @@ fn check_overwrite(path: &Path, force: bool) -> Result<()> {
 }
 
 /// Lip-syncs one file and writes its cues; returns the audio's duration in seconds.
+///
+/// The audio streams from the decoder into the engine block by block, so memory does not grow
+/// with the file's length (only the cue list does, a few bytes per cue). Nothing is written
+/// until the whole file has decoded cleanly.
 fn sync_one(
     args: &SyncArgs,
     model: &Model,
@@ -165,25 +169,35 @@ fn sync_one(
     input: &Path,
     target: &Target,
 ) -> Result<f64> {
-    let audio = load_audio(input)?;
+    let mut lipsync = LipSync::new(model, engine)?;
+    let mut cues = CueStarts::new(args.set);
+    let mut on_event = |event: &VisemeEvent<'_>| cues.push(event);
+    let audio = stream_audio(input, |block| lipsync.push(block, &mut on_event))?;
     if audio.incomplete && !args.allow_incomplete {
         bail!(
             "{}; pass --allow-incomplete to lip-sync what is there",
             audio.warnings.join("; ")
         );
     }
+    // Each warning names the file.
     for warning in &audio.warnings {
         if !args.quiet {
-            eprintln!("warning: {}: {warning}", input.display());
+            eprintln!("warning: {warning}");
         }
     }
-    let events = sync_samples(model, engine, &audio.samples)?;
+    lipsync.finish(&mut on_event);
     let sound_file = input
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let rest = args.set.shape(Viseme::REST);
-    let track = CueTrack::from_starts(sound_file, audio.duration_s, cue_starts(&events, args));
+    // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
+    let starts = if audio.silent {
+        vec![(0.0, rest)]
+    } else {
+        cues.into_starts()
+    };
+    let track = CueTrack::from_starts(sound_file, audio.duration_s, starts);
     let options = WriteOptions {
         dat_fps: args.fps,
         dat_preston_blair: args.dat_preston_blair,
@@ -192,25 +206,42 @@ fn sync_one(
     let mut bytes = Vec::new();
     write_cues(&track, args.format, &options, &mut bytes)?;
     match target {
-        Target::Stdout => std::io::stdout().lock().write_all(&bytes)?,
+        Target::Stdout => std::io::stdout()
+            .lock()
+            .write_all(&bytes)
+            .context("cannot write to standard output")?,
         Target::File(path) => std::fs::write(path, &bytes)
             .with_context(|| format!("cannot write {}", path.display()))?,
     }
     Ok(audio.duration_s)
 }
 
-/// Cue starts from frame events: a cue wherever the shape, in the output chart, changes. The
-/// first cue is at 0 (a clip shorter than one frame is one rest cue).
-fn cue_starts(events: &[OwnedVisemeEvent], args: &SyncArgs) -> Vec<(f64, &'static str)> {
-    let mut starts: Vec<(f64, &'static str)> = Vec::new();
-    for event in events {
-        let shape = args.set.shape(event.viseme);
-        if starts.last().is_none_or(|&(_, prev)| prev != shape) {
-            starts.push((event.time, shape));
+/// Cue starts from frame events, gathered as the events come: a cue wherever the shape, in the
+/// output chart, changes. The first cue is at 0 (a clip shorter than one frame is one rest cue).
+struct CueStarts {
+    set: VisemeSet,
+    starts: Vec<(f64, &'static str)>,
+}
+
+impl CueStarts {
+    fn new(set: VisemeSet) -> CueStarts {
+        CueStarts {
+            set,
+            starts: Vec::new(),
         }
     }
-    if starts.is_empty() {
-        starts.push((0.0, args.set.shape(Viseme::REST)));
+
+    fn push(&mut self, event: &VisemeEvent<'_>) {
+        let shape = self.set.shape(event.viseme);
+        if self.starts.last().is_none_or(|&(_, prev)| prev != shape) {
+            self.starts.push((event.time, shape));
+        }
     }
-    starts
+
+    fn into_starts(mut self) -> Vec<(f64, &'static str)> {
+        if self.starts.is_empty() {
+            self.starts.push((0.0, self.set.shape(Viseme::REST)));
+        }
+        self.starts
+    }
 }
