@@ -150,17 +150,7 @@ pub async fn start(
         }
         None => MouthImages::default(),
     };
-    let names: Vec<&str> = mouthpiece_core::Viseme::ALL
-        .iter()
-        .map(|v| v.name())
-        .collect();
-    let config = json!({
-        "v": crate::event::SCHEMA_VERSION,
-        "fps": info.fps,
-        "visemes": names,
-        "mouths": mouth_urls(&mouths, opts.token.as_deref()),
-        "report": opts.debug_reports.is_some(),
-    });
+    let config = page_config(&info, &mouths, opts);
     let listener = tokio::net::TcpListener::bind(opts.addr)
         .await
         .with_context(|| format!("cannot listen on {}", opts.addr))?;
@@ -191,6 +181,21 @@ pub async fn start(
         state,
         shutdown,
         task,
+    })
+}
+
+/// What the page reads from `/api/config`.
+fn page_config(info: &StreamInfo, mouths: &MouthImages, opts: &ServeOptions) -> Value {
+    let names: Vec<&str> = mouthpiece_core::Viseme::ALL
+        .iter()
+        .map(|v| v.name())
+        .collect();
+    json!({
+        "v": crate::event::SCHEMA_VERSION,
+        "fps": info.fps,
+        "visemes": names,
+        "mouths": mouth_urls(mouths, opts.token.as_deref()),
+        "report": opts.debug_reports.is_some(),
     })
 }
 
