@@ -1,15 +1,16 @@
 //! The streaming engine: samples in, timestamped viseme events out.
 //!
-//! [`LipSync`] chains the feature extractor, the normalisation, the LSTM with its temporal shift
-//! and the [`VisemeFilter`]. Push chunks of any size; each completed output frame is reported
+//! [`LipSync`] chains the feature extractor, the normalisation, the LSTM with its temporal shift,
+//! the per-step [decision](crate::decision) and the [`VisemeFilter`]. Push chunks of any size; each completed output frame is reported
 //! once, in order, through a callback that borrows the engine's buffers (so pushing never
 //! allocates). [`LipSync::finish`] ends the stream as if the microphone went silent, so the last
 //! frames come out; the offline path ([`sync_samples`]) is exactly push-then-finish, which is why
 //! streaming and offline results are identical however the input is chunked.
 
+use crate::decision::decide;
 use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
-use crate::model::lstm::{argmax, softmax};
+use crate::model::lstm::softmax;
 use crate::model::{Lstm, LstmState, Model};
 use crate::resample::{InputResampler, ResamplerError};
 use crate::viseme::{Viseme, NUM_VISEMES};
@@ -226,7 +227,7 @@ impl Decoder {
         };
         let slot = (step % self.probabilities.len() as u64) as usize;
         softmax(&self.logits, &mut self.probabilities[slot]);
-        let prediction = Viseme::ALL[argmax(&self.logits)];
+        let prediction = decide(&self.probabilities[slot]);
         let Some(out) = self.filter.push(step, prediction) else {
             return;
         };

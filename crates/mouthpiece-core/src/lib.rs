@@ -5,8 +5,8 @@
 //!
 //! ```text
 //! samples ─► features (conditioner → MFCC + log energy → deltas) ─► model (normalise → LSTM →
-//! logits, temporal shift d) ─► filter (100 Hz noise filter → output frame rate → no 1-frame
-//! visemes) ─► VisemeEvent
+//! logits, temporal shift d) ─► decision (mouth class, then viseme) ─► filter (100 Hz noise
+//! filter → output frame rate → no 1-frame visemes) ─► VisemeEvent
 //! ```
 //!
 //! No ML framework, no I/O, no async; after construction the hot path does not allocate, so it can
@@ -45,6 +45,7 @@
 //! ```
 
 pub mod animator;
+pub mod decision;
 pub mod engine;
 pub mod features;
 pub mod filter;
