@@ -58,6 +58,9 @@ pub struct TrainJob {
     pub style: AnimatorStyle,
     /// Feature cache folder.
     pub cache: Option<PathBuf>,
+    /// Features with past-only deltas (no feature lookahead; see `FeatureConfig`); ignored with
+    /// `init`, whose features are kept.
+    pub past_only_deltas: bool,
 }
 
 /// What a run did.
@@ -117,9 +120,13 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
     if let Some(dir) = job.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let features = init
-        .as_ref()
-        .map_or_else(FeatureConfig::default, |m| m.metadata().features.clone());
+    let features = init.as_ref().map_or_else(
+        || FeatureConfig {
+            past_only_deltas: job.past_only_deltas,
+            ..FeatureConfig::default()
+        },
+        |m| m.metadata().features.clone(),
+    );
     let started = Instant::now();
     let data = prepare_data(job, &features, init.as_ref(), observer)?;
     let loading_seconds = started.elapsed().as_secs_f64();

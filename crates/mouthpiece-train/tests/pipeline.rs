@@ -42,6 +42,7 @@ fn job(corpus: &Path, output: PathBuf) -> TrainJob {
         init: None,
         style: AnimatorStyle::Default,
         cache: None,
+        past_only_deltas: false,
     }
 }
 

@@ -100,3 +100,36 @@ fn augmentation_adds_copies_and_is_recorded() {
         text(&bad)
     );
 }
+
+#[test]
+fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("d0.safetensors");
+    let out = train(
+        &model,
+        &["--epochs", "1", "--past-only-deltas", "--set", "shift=0"],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    assert!(loaded.metadata().features.past_only_deltas);
+    assert_eq!(loaded.shift(), 0);
+    // 12.5 ms of window + no shift + the 30 ms noise filter.
+    assert!(
+        (loaded.latency_ms() - 42.5).abs() < 1e-9,
+        "{}",
+        loaded.latency_ms()
+    );
+    // And the engine runs it, streaming as offline.
+    let clip = corpus().join("austen-0880.flac");
+    let sync = Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
+        .args([
+            "sync",
+            clip.to_str().unwrap(),
+            "--model",
+            model.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(sync.status.success(), "{}", text(&sync));
+    assert!(String::from_utf8_lossy(&sync.stdout).lines().count() > 2);
+}

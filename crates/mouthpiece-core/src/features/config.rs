@@ -53,8 +53,19 @@ pub struct FeatureConfig {
     pub lifter: f32,
     /// Delta regression half-width N in base frames (2).
     pub delta_width: usize,
+    /// Past-only deltas: frame t carries the regression slope of base frames t − 2N … t (the
+    /// slope at t − N) instead of the one centred on t, so features need no frames after t
+    /// (lookahead window/2 instead of N·hop + window/2). For the lookahead experiment, which
+    /// compares d = 0 with no feature lookahead against the paper's model. Absent in model files
+    /// that do not use it.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub past_only_deltas: bool,
     /// The input conditioner run before everything else.
     pub conditioner: ConditionerConfig,
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 impl Default for FeatureConfig {
@@ -71,6 +82,7 @@ impl Default for FeatureConfig {
             preemphasis: 0.97,
             lifter: 22.0,
             delta_width: 2,
+            past_only_deltas: false,
             conditioner: ConditionerConfig::default(),
         }
     }
@@ -93,9 +105,18 @@ impl FeatureConfig {
     }
 
     /// How far past the centre of step t the input reaches that frame t depends on: the end of
-    /// window t + N, i.e. N·hop + window/2 samples (520 = 32.5 ms by default).
+    /// window t + N, i.e. N·hop + window/2 samples (520 = 32.5 ms by default); window/2 with
+    /// past-only deltas.
     pub fn lookahead_samples(&self) -> usize {
-        self.delta_width * self.hop + self.window / 2
+        self.delta_lookahead() * self.hop + self.window / 2
+    }
+
+    /// Base frames after t that feature frame t waits for: N, or 0 with past-only deltas.
+    pub fn delta_lookahead(&self) -> usize {
+        match self.past_only_deltas {
+            true => 0,
+            false => self.delta_width,
+        }
     }
 
     /// [`lookahead_samples`](Self::lookahead_samples) in milliseconds (32.5, the paper's 33 ms).

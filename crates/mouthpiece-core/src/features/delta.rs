@@ -10,10 +10,12 @@ pub(crate) struct DeltaWindow {
     /// Base frames pushed so far.
     count: u64,
     denominator: f64,
+    /// Emit frame t as soon as base frame t is in, with the slope of the last 2N + 1 frames.
+    past_only: bool,
 }
 
 impl DeltaWindow {
-    pub(crate) fn new(width: usize, base_dim: usize) -> Self {
+    pub(crate) fn new(width: usize, base_dim: usize, past_only: bool) -> Self {
         let denominator = 2.0 * (1..=width).map(|k| (k * k) as f64).sum::<f64>();
         Self {
             width,
@@ -21,6 +23,7 @@ impl DeltaWindow {
             ring: vec![0.0; (2 * width + 1) * base_dim],
             count: 0,
             denominator,
+            past_only,
         }
     }
 
@@ -35,20 +38,29 @@ impl DeltaWindow {
 
     /// Adds the next base frame; once frame t + N is in, writes [b_t, d_t] (as `f32`) to `out`
     /// and returns t. d_t = Σ_k k·(b_(t+k) − b_(t−k)) / (2·Σ_k k²), k = 1..=N, where b_(t−k) for
-    /// t − k < 0 is b_0 (the stream has no earlier frames to replicate).
+    /// t − k < 0 is b_0 (the stream has no earlier frames to replicate). Past-only: frame t is
+    /// written when base frame t is in, [b_t, d_(t−N)] with the same edge rule.
     pub(crate) fn push(&mut self, base: &[f64], out: &mut [f32]) -> Option<u64> {
         let n = self.count;
         let i = (n % (2 * self.width as u64 + 1)) as usize;
         self.ring[i * self.base_dim..(i + 1) * self.base_dim].copy_from_slice(base);
         self.count += 1;
-        let t = n.checked_sub(self.width as u64)?;
+        let (t, centre) = match self.past_only {
+            true => (n, n as i64 - self.width as i64),
+            false => {
+                let t = n.checked_sub(self.width as u64)?;
+                (t, t as i64)
+            }
+        };
         let (head, deltas) = out.split_at_mut(self.base_dim);
         for (o, &b) in head.iter_mut().zip(self.slot(t)) {
             *o = b as f32;
         }
+        // Frames before the stream's start are b_0.
+        let at = |j: i64| j.max(0) as u64;
         for (d, o) in deltas.iter_mut().enumerate() {
-            let num: f64 = (1..=self.width as u64)
-                .map(|k| k as f64 * (self.slot(t + k)[d] - self.slot(t.saturating_sub(k))[d]))
+            let num: f64 = (1..=self.width as i64)
+                .map(|k| k as f64 * (self.slot(at(centre + k))[d] - self.slot(at(centre - k))[d]))
                 .sum();
             *o = (num / self.denominator) as f32;
         }
@@ -61,7 +73,7 @@ mod tests {
     use super::*;
 
     fn run(width: usize, bases: &[[f64; 2]]) -> Vec<(u64, Vec<f32>)> {
-        let mut w = DeltaWindow::new(width, 2);
+        let mut w = DeltaWindow::new(width, 2, false);
         let mut out = vec![0.0; 4];
         bases
             .iter()
@@ -91,5 +103,31 @@ mod tests {
         assert!((frames[0].1[2] - 0.5).abs() < 1e-7);
         // t = 1: (1·(2 − 0) + 2·(3 − 0)) / 10
         assert!((frames[1].1[2] - 0.8).abs() < 1e-7);
+    }
+
+    #[test]
+    fn past_only_deltas_are_the_centred_ones_delayed() {
+        let bases: Vec<[f64; 2]> = (0..12)
+            .map(|t| [(t * t) as f64, (t as f64 * 0.7).sin()])
+            .collect();
+        let centred = run(2, &bases);
+        let mut w = DeltaWindow::new(2, 2, true);
+        let mut out = vec![0.0; 4];
+        let past: Vec<(u64, Vec<f32>)> = bases
+            .iter()
+            .filter_map(|b| w.push(b, &mut out).map(|t| (t, out.clone())))
+            .collect();
+        // One frame per base frame, no waiting.
+        assert_eq!(past.len(), bases.len());
+        for (t, f) in &past {
+            assert_eq!(
+                f[..2],
+                [bases[*t as usize][0] as f32, bases[*t as usize][1] as f32]
+            );
+            if *t >= 2 {
+                // The slope around t − 2, exactly as the centred window gives it for t − 2.
+                assert_eq!(f[2..], centred[*t as usize - 2].1[2..]);
+            }
+        }
     }
 }

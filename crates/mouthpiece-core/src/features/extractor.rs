@@ -42,7 +42,11 @@ impl FeatureExtractor {
             buf: vec![0.0; config.window + 1],
             fill: 0,
             base: vec![0.0; config.base_dim()],
-            deltas: DeltaWindow::new(config.delta_width, config.base_dim()),
+            deltas: DeltaWindow::new(
+                config.delta_width,
+                config.base_dim(),
+                config.past_only_deltas,
+            ),
             frame: vec![0.0; config.dim()],
         };
         extractor.reset();

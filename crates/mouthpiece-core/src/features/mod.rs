@@ -49,7 +49,8 @@
 //! before and after", paper, "Feature Representation"), on all 14 base values:
 //! d_t = (1·(b_(t+1) − b_(t−1)) + 2·(b_(t+2) − b_(t−2))) / (2·(1² + 2²)). For t − k < 0, b_0
 //! stands in (edge replication). There is no right edge in a stream: frame t = [b_t, d_t] is
-//! emitted as soon as base frame t + 2 exists. [`extract_features`] gives a finite buffer its
+//! emitted as soon as base frame t + 2 exists. With `past_only_deltas` (for the lowest
+//! latencies) frame t = [b_t, d_(t−2)] is emitted with base frame t. [`extract_features`] gives a finite buffer its
 //! last frames by pushing zeros after it, so it is exactly a prefix-padded stream.
 //!
 //! Training may move the filterbank by a vocal-tract-length warp ([`VocalTractWarp`],

@@ -71,6 +71,10 @@ pub struct TrainArgs {
     /// Rule-animator style that turns phone labels into target tracks: default or smooth.
     #[arg(long, default_value = "default")]
     style: AnimatorStyle,
+    /// Past-only feature derivatives: no feature lookahead (12.5 ms instead of 32.5 ms), for
+    /// the lowest latencies (with --set shift=0: 42.5 ms in all).
+    #[arg(long)]
+    past_only_deltas: bool,
     /// Feature cache folder (entries are keyed by the audio's content and the feature code).
     #[arg(long, value_name = "DIR")]
     cache: Option<PathBuf>,
@@ -105,6 +109,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
         init: args.init.clone(),
         style: args.style,
         cache: args.cache.clone(),
+        past_only_deltas: args.past_only_deltas,
     };
     let mut progress = ProgressObserver::new(args.quiet);
     let report = mouthpiece_train::run(&job, &mut progress);
