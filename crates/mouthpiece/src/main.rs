@@ -35,6 +35,8 @@ enum Command {
     Train(commands::train::TrainArgs),
     /// Carry reference viseme tracks onto other recordings of the same sentence (DTW).
     Augment(commands::augment::AugmentArgs),
+    /// Draw a line chart (PNG) from a TSV of series, x, y and optional error bars.
+    Plot(commands::plot::PlotArgs),
 }
 
 /// Exit codes: 0 success, 1 some input failed (the others were processed), 2 usage error.
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::View(args) => commands::view::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Augment(args) => commands::augment::run(args),
+        Command::Plot(args) => commands::plot::run(args),
     };
     match result {
         Ok(code) => code,

@@ -3,6 +3,7 @@ pub mod devices;
 pub mod eval;
 pub mod info;
 pub mod live;
+pub mod plot;
 pub mod sync;
 pub mod train;
 pub mod view;

@@ -1,0 +1,156 @@
+//! `mouthpiece plot`: a chart from a small TSV (decoded again, sized and coloured as promised),
+//! what it refuses to overwrite and how it reports bad data.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use mouthpiece_eval::plot::{png, CHART_HEIGHT, CHART_WIDTH, SERIES_COLOURS};
+
+fn plot(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
+        .arg("plot")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Width, height and RGB bytes of a PNG file.
+fn decode(file: &Path) -> (u32, u32, Vec<u8>) {
+    let reader = std::io::BufReader::new(std::fs::File::open(file).unwrap());
+    let mut reader = png::Decoder::new(reader).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+const DATA: &str = "\
+# 12-set accuracy by epoch, min-max over three seeds
+epoch\tseries\ty\tlow\thigh\tx\tnote
+1\tdefault\t0.52\t0.50\t0.55\t1\tfirst
+2\tdefault\t0.60\t0.58\t0.61\t2\t
+3\tdefault\t0.64\t0.63\t0.65\t3\t
+1\tno augmentation\t0.55\t0.54\t0.57\t1\t
+2\tno augmentation\t0.61\t0.59\t0.62\t2\t
+3\tno augmentation\t0.63\t0.62\t0.64\t3\t
+3\tpaper\t0.62\t\t\t3\tone point, no bar
+";
+
+#[test]
+fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("runs.tsv");
+    std::fs::write(&data, DATA).unwrap();
+    let out_png = dir.path().join("runs.png");
+    let args = [
+        path(&data),
+        "-o",
+        path(&out_png),
+        "--title",
+        "Accuracy by epoch",
+        "--x-label",
+        "epoch",
+        "--y-label",
+        "12-set accuracy",
+    ];
+    let out = plot(&args);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("3 series, 7 points"), "{}", text(&out));
+
+    let (width, height, rgb) = decode(&out_png);
+    assert_eq!(
+        (width as usize, height as usize),
+        (CHART_WIDTH, CHART_HEIGHT)
+    );
+    let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
+    assert_eq!(pixels[0], [255, 255, 255], "white background");
+    for (i, colour) in SERIES_COLOURS.iter().enumerate() {
+        let n = pixels.iter().filter(|p| **p == colour).count();
+        if i < 3 {
+            // Two lines with error bars, and one point (plus each legend swatch).
+            assert!(n > 50, "series {i}: {n} pixels of {colour:?}");
+        } else {
+            assert_eq!(n, 0, "colour {i} is not used by three series");
+        }
+    }
+
+    let before = std::fs::read(&out_png).unwrap();
+    let again = plot(&args);
+    assert!(!again.status.success());
+    assert!(text(&again).contains("--force"), "{}", text(&again));
+    assert_eq!(std::fs::read(&out_png).unwrap(), before);
+
+    let mut forced = args.to_vec();
+    forced[4] = "Another title";
+    forced.push("--force");
+    let replaced = plot(&forced);
+    assert!(replaced.status.success(), "{}", text(&replaced));
+    assert_ne!(std::fs::read(&out_png).unwrap(), before);
+}
+
+#[test]
+fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_png = dir.path().join("out.png");
+    let cases = [
+        (
+            "series\tx\ty\na\t1\t0.5\na\t2\tabc\n",
+            ":3: `y` is \"abc\": not a number",
+        ),
+        (
+            "series\tx\ty\na\t1\n",
+            ":2: 2 fields where the header has `y` as field 3",
+        ),
+        (
+            "series\tepoch\ty\na\t1\t0.5\n",
+            ":1: the header has no `x` column",
+        ),
+        ("series\tx\ty\n", ": no data lines after the header"),
+        (
+            "series\tx\ty\tlow\thigh\na\t1\t0.5\t0.6\t0.4\n",
+            ":2: `low` 0.6 is above `high` 0.4",
+        ),
+    ];
+    for (i, (content, expected)) in cases.iter().enumerate() {
+        let data = dir.path().join(format!("bad{i}.tsv"));
+        std::fs::write(&data, content).unwrap();
+        let out = plot(&[path(&data), "-o", path(&out_png)]);
+        assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+        let message = text(&out);
+        assert!(
+            message.contains(&format!("{}{expected}", data.display())),
+            "{content:?}: {message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+        assert!(!out_png.exists());
+    }
+
+    let missing = dir.path().join("missing.tsv");
+    let out = plot(&[path(&missing), "-o", path(&out_png)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out).contains(&format!("{}: cannot read", missing.display())));
+
+    let data = dir.path().join("good.tsv");
+    std::fs::write(&data, "series\tx\ty\na\t1\t2\n").unwrap();
+    let nowhere = dir.path().join("no/such/dir/out.png");
+    let out = plot(&[path(&data), "-o", path(&nowhere)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out).contains(&format!("{}: cannot write", nowhere.display())));
+
+    let usage = plot(&[path(&data)]);
+    assert_eq!(usage.status.code(), Some(2), "{}", text(&usage));
+}
