@@ -67,18 +67,19 @@ impl Recipe {
     }
 
     /// The recipe `mouthpiece train` uses unless told otherwise: the paper's network, features
-    /// and latency (hidden 200, d = 6: 123 ms), trained to fit the 10-minute budget of a 2-core
-    /// machine. Measured on VCC2016 (train speakers; validation on the dev speakers' `train/`
-    /// sentences; seed 1): the paper's rate of 0.001 peaks at 64.9% (100 Hz) in epoch 18 and
-    /// overfits after; 0.002 peaks at 65.6% in epoch 14; 0.002 decaying by 0.92 per epoch at
-    /// 65.0% in epoch 12. Patience 8 and at most 30 epochs (about 15 s each) bound the run at
-    /// 7.5 minutes; it stops after about 22.
+    /// and latency (hidden 200, d = 6: 123 ms), Adam at 0.002 (the paper's 0.001 peaked lower
+    /// and later on VCC2016: 64.9% against 65.6% validation accuracy), at most 30 epochs with
+    /// patience 8 to fit the 10-minute budget of a 2-core machine, and every signal
+    /// perturbation (speed, vocal-tract length, noise, room, telephone band; three copies per
+    /// recording). On the dev speakers the perturbations cost nothing clean and recover 14–29
+    /// points under noise, reverberation and the telephone band (docs/robustness.md).
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
             learning_rate: 0.002,
             max_epochs: 30,
             patience: 8,
+            augment: AugmentSpec::parse("speed,vtlp,noise,reverb,phone").expect("valid list"),
             ..Recipe::paper()
         }
     }
