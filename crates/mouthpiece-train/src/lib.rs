@@ -6,6 +6,7 @@
 //!
 //! ```text
 //! corpus items ─► dataset (engine features + 24 fps track upsampled to 100 Hz, cached)
+//!   ─► copies (perturbed versions of each recording, mouthpiece-perturb; one per epoch)
 //!   ─► batch (padded, time-major, targets shifted by d) ─► network (LSTM → dropout → linear)
 //!   ─► trainer (Adam, validation, keep the best, early stopping, checkpoints) ─► export
 //! ```
