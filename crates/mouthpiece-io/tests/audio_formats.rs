@@ -237,3 +237,25 @@ fn stereo_channels_are_averaged() {
     assert_eq!(a.source_channels, 2);
     assert!(a.samples.iter().all(|&x| (x - 0.125).abs() < 1e-7));
 }
+
+/// Found by the audio_decode fuzz target: a `fmt ` chunk with 32 768 channels made the decoder's
+/// block-size arithmetic overflow (a panic in debug builds) before it checked the count. The
+/// count is now refused first.
+#[test]
+fn absurd_channel_counts_are_refused_before_the_decoder() {
+    let mut file = wav(1, 1, RATE, 16, &[0u8; 64]);
+    for channels in [0u16, 27, 32_768, u16::MAX] {
+        file[22..24].copy_from_slice(&channels.to_le_bytes());
+        let err = decode_audio(&file, None, "ch.wav").unwrap_err();
+        assert!(
+            matches!(err, AudioError::BadHeader { .. }),
+            "{channels}: {err:?}"
+        );
+        assert!(
+            err.to_string().contains(&format!(
+                "ch.wav: WAV file with an invalid or damaged header: {channels} channels"
+            )),
+            "{err}"
+        );
+    }
+}

@@ -148,7 +148,7 @@ const AUDIO: &[(&str, Want)] = &[
     ),
     (
         "zero-channels.wav",
-        Want::Error("WAV file with an invalid or damaged header: riff: invalid channel count"),
+        Want::Error("WAV file with an invalid or damaged header: 0 channels (a WAV file can have 1 to 26)"),
     ),
     (
         "bits-12.wav",
@@ -344,6 +344,8 @@ fn every_bad_audio_file_has_its_expected_outcome() {
     assert_covers(&dir, AUDIO.iter().map(|(f, _)| *f));
     let failures: Vec<String> = AUDIO
         .iter()
+        // Two hours of decoding take long in a debug build; release builds (tools/test.sh) check it.
+        .filter(|(file, _)| !(cfg!(debug_assertions) && *file == "silence-2h.flac"))
         .filter_map(|(file, want)| {
             check_audio_file(&dir.join(file), want)
                 .err()

@@ -36,10 +36,13 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
+/// The corpus's audio files; in debug builds without the two-hour one, which takes minutes
+/// there (release builds, as `tools/test.sh` runs them, take it in seconds).
 fn bad_audio() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(fixtures().join("bad/audio"))
         .unwrap()
         .map(|e| e.unwrap().path())
+        .filter(|p| !(cfg!(debug_assertions) && p.ends_with("silence-2h.flac")))
         .collect();
     files.sort();
     files
@@ -144,8 +147,10 @@ fn batch_sync_reports_every_bad_file_by_name_and_writes_the_rest() {
         assert!(err.contains(&summary), "{ext}: no {summary:?} in:\n{err}");
     }
     // Two hours of digital silence: one rest cue for the whole clip, and a warning (above).
-    let silence = std::fs::read_to_string(tmp.path().join("flac/silence-2h.tsv")).unwrap();
-    assert_eq!(silence, "0.00\tNeutral\n7200.00\tNeutral\n");
+    if !cfg!(debug_assertions) {
+        let silence = std::fs::read_to_string(tmp.path().join("flac/silence-2h.tsv")).unwrap();
+        assert_eq!(silence, "0.00\tNeutral\n7200.00\tNeutral\n");
+    }
 }
 
 /// The damaged files that decode partly are lip-synced from what is there when asked.

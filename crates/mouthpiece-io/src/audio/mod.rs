@@ -233,6 +233,13 @@ fn stream_source<'s>(
     on_block: &mut dyn FnMut(&[f32]),
 ) -> Result<AudioInfo, AudioError> {
     let name = input.name;
+    if let Some(detail) = source::wav_fmt_problem(input.head) {
+        return Err(AudioError::BadHeader {
+            name: name.into(),
+            format: "WAV".into(),
+            detail,
+        });
+    }
     let repair = source::repair_wav(input.head, input.total_len);
     let source: Box<dyn MediaSource + 's> = match &repair {
         Some(repair) => Box::new(source::Patched::new(source, repair)),

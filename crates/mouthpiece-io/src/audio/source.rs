@@ -113,6 +113,41 @@ pub(crate) fn repair_wav(head: &[u8], total_len: Option<u64>) -> Option<WavRepai
     (!repair.patches.is_empty()).then_some(repair)
 }
 
+/// The most channels a WAV file can have for the decoder (its speaker positions).
+const MAX_WAV_CHANNELS: u16 = 26;
+
+/// A WAV `fmt ` chunk field the decoder would trip over (in debug builds its arithmetic
+/// overflows on a huge channel count before it checks the count), as a message. The probe skips
+/// junk before a header, so every `RIFF…WAVE` header in `head` is looked at, not only one at 0.
+pub(crate) fn wav_fmt_problem(head: &[u8]) -> Option<String> {
+    let mut from = 0;
+    while let Some(at) = head[from..].windows(4).position(|w| w == b"RIFF") {
+        let riff = &head[from + at..];
+        from += at + 4;
+        if container_of(riff) == Some("WAV") {
+            if let Some(problem) = fmt_channels_problem(riff) {
+                return Some(problem);
+            }
+        }
+    }
+    None
+}
+
+fn fmt_channels_problem(riff: &[u8]) -> Option<String> {
+    let mut pos = 12usize;
+    loop {
+        let size = u32_at(riff, pos + 4)?;
+        if riff.get(pos..pos + 4)? == b"fmt " {
+            let channels = u16::from_le_bytes([*riff.get(pos + 10)?, *riff.get(pos + 11)?]);
+            return (channels == 0 || channels > MAX_WAV_CHANNELS).then(|| {
+                format!("{channels} channels (a WAV file can have 1 to {MAX_WAV_CHANNELS})")
+            });
+        }
+        let skip = u64::from(size) + u64::from(size & 1) + 8;
+        pos = pos.checked_add(usize::try_from(skip).ok()?)?;
+    }
+}
+
 /// A media source with some header bytes replaced.
 pub(crate) struct Patched<'s> {
     inner: Box<dyn MediaSource + 's>,
@@ -207,6 +242,26 @@ mod tests {
         let r = repair_wav(&header(36 + 100, 1000), Some(44 + 100)).unwrap();
         assert!(!r.unknown_length);
         assert_eq!(r.patches, vec![(4, 1036u32.to_le_bytes())]);
+    }
+
+    #[test]
+    fn channel_counts_out_of_range_are_found_before_decoding() {
+        let with_channels = |n: u16| {
+            let mut h = header(36, 0);
+            h[22..24].copy_from_slice(&n.to_le_bytes());
+            h
+        };
+        assert_eq!(wav_fmt_problem(&with_channels(1)), None);
+        assert_eq!(wav_fmt_problem(&with_channels(26)), None);
+        let msg = wav_fmt_problem(&with_channels(0)).unwrap();
+        assert!(msg.starts_with("0 channels"), "{msg}");
+        assert!(wav_fmt_problem(&with_channels(65_535)).is_some());
+        assert_eq!(wav_fmt_problem(b"fLaC"), None);
+        assert_eq!(wav_fmt_problem(&header(36, 0)[..20]), None);
+        // After junk, where the probe finds it too.
+        let mut junk = b"RIFF\0\0\0\0WfEA".to_vec();
+        junk.extend(with_channels(32_768));
+        assert!(wav_fmt_problem(&junk).is_some());
     }
 
     #[test]
