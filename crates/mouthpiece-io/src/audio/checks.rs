@@ -73,7 +73,7 @@ pub(crate) fn check_finite(
 
 /// A DC offset (mean sample value) at or above this (−40 dBFS) is reported: the engine has no
 /// DC filter before its level control, and with the built-in model an offset of 0.01 on the
-/// `austen-0870` clip already changed 9% of the frames (0.1: 21%).
+/// `austen-0870` clip already changed 8.8% of the frames (0.1: 30%).
 const DC_OFFSET: f64 = 0.01;
 
 /// Level statistics gathered block by block over the interleaved samples at the source rate.
