@@ -53,7 +53,7 @@ column -t -s$'\t' "$out/summary.tsv"
 
 # The plot: one series per accuracy, x = latency, error bars min..max over seeds.
 awk -F'\t' 'NR == 1 { print "series\tx\ty\tlow\thigh"; next }
-  { p = ($1 == "past-only") ? " (past-only deltas)" : ""
+  { p = ($1 == "past-only") ? ", past-only" : ""
     print "mouth class" p "\t" $3 "\t" $8 "\t" $9 "\t" $10
     print "12-set" p "\t" $3 "\t" $5 "\t" $6 "\t" $7 }' "$out/summary.tsv" > "$out/plot.tsv"
 if $mp plot --help > /dev/null 2>&1; then
