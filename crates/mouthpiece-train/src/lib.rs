@@ -31,8 +31,8 @@
 //! `--threads 2` is slower (17.5 s) whenever the second core is busy, as it is here, because
 //! gemm's threads then wait for each other at every small per-step product: the default is 1.
 //! Reproduce with `mouthpiece train … --epochs 1`, which prints the epoch time. The default
-//! recipe's whole run (22 epochs, early stopping, features extracted without the cache) took
-//! 5 min 29 s there.
+//! recipe's whole run (30 epochs on the original or a perturbed copy of each recording, from an
+//! empty feature cache) took 8 min 24 s there, 96 s of it loading and perturbing.
 
 #![warn(missing_docs)]
 
