@@ -94,7 +94,9 @@ impl ArrivalClock {
     }
 }
 
-/// Latency figures collected from one output (the WebSocket, or the engine's own output).
+/// Latency figures collected from one output (the WebSocket, or the engine's own output),
+/// for the whole session in memory of constant size: a [`LatencyRecord`] allocated once when
+/// the stats are created, plus the latest figure for the status line.
 #[derive(Default)]
 pub struct LatencyStats {
     inner: Mutex<Collected>,
@@ -102,22 +104,126 @@ pub struct LatencyStats {
 
 #[derive(Default)]
 struct Collected {
-    all: Vec<LatencyBreakdown>,
+    record: LatencyRecord,
     last: Option<(Instant, LatencyBreakdown)>,
 }
 
-/// Keeps at most this many samples (an hour at 24 fps); later ones only update `last`.
-const MAX_SAMPLES: usize = 100_000;
+/// Width of a histogram bin of the total, in milliseconds.
+pub const BIN_MS: f64 = 0.1;
+/// Totals from 0 up to this many milliseconds fall in a bin; longer ones are only counted (and
+/// the longest is kept exactly).
+pub const HISTOGRAM_MS: f64 = 2000.0;
+const BINS: usize = (HISTOGRAM_MS / BIN_MS) as usize;
+
+/// A fixed-size record of any number of breakdowns: running sums of each part (for the means),
+/// the exact minimum and maximum of the total, and a histogram of the total in [`BIN_MS`] bins
+/// from 0 to [`HISTOGRAM_MS`] plus an overflow count. The histogram (160 KB) is allocated
+/// once, when the record is created; recording never allocates, so memory stays flat however
+/// long the session. (Zeroed pages are mapped in as their bins are first used, so RSS may rise
+/// by up to those 160 KB, then no more.)
+///
+/// Means, count and maximum are exact. Percentiles are read from the histogram: the centre of
+/// the bin holding the rank, clamped to the exact minimum and maximum, so they are accurate to
+/// half a bin (±0.05 ms) within the histogram's range. A percentile whose rank falls among the
+/// totals beyond [`HISTOGRAM_MS`] is reported as the maximum (an upper bound).
+pub struct LatencyRecord {
+    count: u64,
+    sum: LatencyBreakdown,
+    min_total: f64,
+    max_total: f64,
+    /// `bins[i]` counts totals in `[i, i + 1) * BIN_MS` ms.
+    bins: Box<[u64]>,
+    /// Totals of `HISTOGRAM_MS` or more.
+    overflow: u64,
+}
+
+impl Default for LatencyRecord {
+    fn default() -> Self {
+        LatencyRecord {
+            count: 0,
+            sum: LatencyBreakdown::default(),
+            min_total: f64::INFINITY,
+            max_total: f64::NEG_INFINITY,
+            bins: vec![0; BINS].into_boxed_slice(),
+            overflow: 0,
+        }
+    }
+}
+
+impl LatencyRecord {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn record(&mut self, b: LatencyBreakdown) {
+        self.count += 1;
+        self.sum.total += b.total;
+        self.sum.algorithmic += b.algorithmic;
+        self.sum.buffering += b.buffering;
+        self.sum.processing += b.processing;
+        self.min_total = self.min_total.min(b.total);
+        self.max_total = self.max_total.max(b.total);
+        // Negative or NaN totals (never produced by `Timing`) count in the first bin.
+        let bin = (b.total / BIN_MS).floor();
+        if bin < BINS as f64 {
+            self.bins[if bin > 0.0 { bin as usize } else { 0 }] += 1;
+        } else {
+            self.overflow += 1;
+        }
+    }
+
+    /// Breakdowns recorded so far.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// The total at nearest rank `round((count - 1) * p)` (0-based, as a sorted list would
+    /// give it), to the bin's accuracy; see the type's documentation.
+    fn percentile(&self, p: f64) -> f64 {
+        let rank = ((self.count - 1) as f64 * p).round() as u64;
+        let mut seen = 0u64;
+        for (i, &n) in self.bins.iter().enumerate() {
+            seen += n;
+            if seen > rank {
+                let centre = (i as f64 + 0.5) * BIN_MS;
+                // (Not `clamp`, which panics on an unordered pair.)
+                return centre.max(self.min_total).min(self.max_total);
+            }
+        }
+        self.max_total
+    }
+
+    /// Mean of each part and the total's distribution; `None` for no samples.
+    pub fn summary(&self) -> Option<LatencySummary> {
+        if self.count == 0 {
+            return None;
+        }
+        let n = self.count as f64;
+        Some(LatencySummary {
+            count: self.count as usize,
+            mean: LatencyBreakdown {
+                total: self.sum.total / n,
+                algorithmic: self.sum.algorithmic / n,
+                buffering: self.sum.buffering / n,
+                processing: self.sum.processing / n,
+            },
+            p50_total: self.percentile(0.5),
+            p95_total: self.percentile(0.95),
+            max_total: self.max_total,
+        })
+    }
+}
 
 /// Summary statistics of a series of breakdowns.
 #[derive(Debug, Clone, Copy, Serialize, Default)]
 pub struct LatencySummary {
     pub count: usize,
-    /// Means of each part.
+    /// Means of each part (exact).
     pub mean: LatencyBreakdown,
-    /// Percentiles and extremes of the total.
+    /// Percentiles of the total, to a histogram bin's accuracy (see [`LatencyRecord`]).
     pub p50_total: f64,
     pub p95_total: f64,
+    /// The longest total (exact).
     pub max_total: f64,
 }
 
@@ -126,9 +232,7 @@ impl LatencyStats {
         let Ok(mut c) = self.inner.lock() else {
             return;
         };
-        if c.all.len() < MAX_SAMPLES {
-            c.all.push(b);
-        }
+        c.record.record(b);
         c.last = Some((Instant::now(), b));
     }
 
@@ -140,35 +244,21 @@ impl LatencyStats {
             .map(|(_, b)| b)
     }
 
+    /// The summary of every breakdown recorded since the stats were created.
     pub fn summary(&self) -> Option<LatencySummary> {
         let c = self.inner.lock().ok()?;
-        summarize(&c.all)
+        c.record.summary()
     }
 }
 
-/// Mean of each part and the total's distribution; `None` for no samples.
+/// Mean of each part and the total's distribution (through a [`LatencyRecord`], so with its
+/// accuracy); `None` for no samples.
 pub fn summarize(all: &[LatencyBreakdown]) -> Option<LatencySummary> {
-    if all.is_empty() {
-        return None;
+    let mut r = LatencyRecord::new();
+    for &b in all {
+        r.record(b);
     }
-    let n = all.len() as f64;
-    let mut mean = LatencyBreakdown::default();
-    for b in all {
-        mean.total += b.total / n;
-        mean.algorithmic += b.algorithmic / n;
-        mean.buffering += b.buffering / n;
-        mean.processing += b.processing / n;
-    }
-    let mut totals: Vec<f64> = all.iter().map(|b| b.total).collect();
-    totals.sort_by(f64::total_cmp);
-    let pct = |p: f64| totals[((totals.len() - 1) as f64 * p).round() as usize];
-    Some(LatencySummary {
-        count: all.len(),
-        mean,
-        p50_total: pct(0.5),
-        p95_total: pct(0.95),
-        max_total: totals[totals.len() - 1],
-    })
+    r.summary()
 }
 
 impl std::fmt::Display for LatencySummary {
@@ -248,6 +338,132 @@ mod tests {
         assert_eq!(s.count, 100);
         assert!((s.mean.total - 50.5).abs() < 1e-9);
         assert_eq!(s.max_total, 100.0);
-        assert!(s.p95_total >= 94.0 && s.p95_total <= 96.0);
+        // Exact ranks: p50 = 51 (rank round(99 * 0.5) = 50), p95 = 95 (rank 94); the
+        // histogram gives the centre of the bin, half a bin off at most.
+        assert!((s.p50_total - 51.0).abs() <= BIN_MS / 2.0 + 1e-9, "{s:?}");
+        assert!((s.p95_total - 95.0).abs() <= BIN_MS / 2.0 + 1e-9, "{s:?}");
+        assert!(summarize(&[]).is_none());
+    }
+
+    /// A sorted list's nearest-rank percentile, as the summary used to compute it.
+    fn exact(sorted: &[f64], p: f64) -> f64 {
+        sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+    }
+
+    #[test]
+    fn histogram_percentiles_are_within_half_a_bin_of_the_exact_ones() {
+        // A spread like a busy machine's: 120-135 ms mostly, a tail to 400 ms.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let all: Vec<_> = (0..20_000)
+            .map(|_| {
+                let u = next();
+                let total = if u < 0.97 {
+                    120.0 + 15.0 * next()
+                } else {
+                    135.0 + 265.0 * next()
+                };
+                LatencyBreakdown {
+                    total,
+                    algorithmic: 122.5,
+                    processing: 1.0 + next(),
+                    buffering: total - 122.5 - 1.5,
+                }
+            })
+            .collect();
+        let s = summarize(&all).unwrap();
+        let mut totals: Vec<f64> = all.iter().map(|b| b.total).collect();
+        totals.sort_by(f64::total_cmp);
+        let n = all.len() as f64;
+        let mean = |f: fn(&LatencyBreakdown) -> f64| all.iter().map(f).sum::<f64>() / n;
+        assert!((s.mean.total - mean(|b| b.total)).abs() < 1e-9);
+        assert!((s.mean.processing - mean(|b| b.processing)).abs() < 1e-9);
+        assert!((s.mean.buffering - mean(|b| b.buffering)).abs() < 1e-9);
+        assert_eq!(s.mean.algorithmic, 122.5);
+        assert_eq!(s.max_total, *totals.last().unwrap());
+        for (got, p) in [(s.p50_total, 0.5), (s.p95_total, 0.95)] {
+            let want = exact(&totals, p);
+            assert!(
+                (got - want).abs() <= BIN_MS / 2.0 + 1e-9,
+                "p{}: {got} vs {want}",
+                p * 100.0
+            );
+        }
+    }
+
+    #[test]
+    fn totals_past_the_histogram_are_counted_and_bound_by_the_max() {
+        let mut r = LatencyRecord::new();
+        for i in 0..90 {
+            r.record(LatencyBreakdown {
+                total: 100.0 + i as f64 * 0.01,
+                ..Default::default()
+            });
+        }
+        for t in [
+            2500.0, 3000.0, 4000.0, 5000.0, 6000.0, 7000.0, 8000.0, 9000.0, 9500.0, 9999.5,
+        ] {
+            r.record(LatencyBreakdown {
+                total: t,
+                ..Default::default()
+            });
+        }
+        let s = r.summary().unwrap();
+        assert_eq!(s.count, 100);
+        assert_eq!(s.max_total, 9999.5);
+        // Rank 50 is 100.5 ms.
+        assert!((s.p50_total - 100.5).abs() <= BIN_MS / 2.0 + 1e-9, "{s:?}");
+        // Rank 94 is 6000 ms, past the histogram: the maximum stands for it.
+        assert_eq!(s.p95_total, 9999.5);
+        // A single event's percentiles are exact (clamped to the minimum and maximum).
+        let one = summarize(&[LatencyBreakdown {
+            total: 127.03,
+            ..Default::default()
+        }])
+        .unwrap();
+        assert_eq!(
+            (one.p50_total, one.p95_total, one.max_total),
+            (127.03, 127.03, 127.03)
+        );
+    }
+
+    #[test]
+    fn ten_million_recordings_leave_the_record_the_same_size() {
+        // The record's only heap memory is the histogram, a boxed slice (it cannot grow),
+        // allocated when the stats are created; recording must not replace or resize it.
+        // (`tests/latency_memory.rs` also counts allocations while recording.)
+        let stats = LatencyStats::default();
+        let heap = |s: &LatencyStats| {
+            let c = s.inner.lock().unwrap();
+            (c.record.bins.as_ptr() as usize, c.record.bins.len())
+        };
+        let before = heap(&stats);
+        assert_eq!(before.1, BINS);
+        const N: u64 = 10_000_000;
+        for i in 0..N {
+            // Totals sweeping 100-300 ms, and one in a thousand past the histogram.
+            let total = if i % 1000 == 999 {
+                2500.0
+            } else {
+                100.0 + (i % 2000) as f64 * 0.1
+            };
+            stats.record(LatencyBreakdown {
+                total,
+                algorithmic: 100.0,
+                buffering: total - 101.0,
+                processing: 1.0,
+            });
+        }
+        assert_eq!(heap(&stats), before);
+        let s = stats.summary().unwrap();
+        assert_eq!(s.count as u64, N);
+        assert_eq!(s.max_total, 2500.0);
+        assert!((s.mean.processing - 1.0).abs() < 1e-9);
+        assert!((s.p50_total - 200.0).abs() <= 0.2, "{s:?}");
     }
 }
