@@ -7,17 +7,8 @@
 #   $OUT/summary.tsv     per variant: mean, min and max over seeds (the table and the plot)
 #   $OUT/lookahead.png   mouth-class and 12-set accuracy against latency (mouthpiece plot)
 #   tools/experiments/lookahead.sh        (env: SHARED, OUT, DS, SEEDS, EPOCHS)
-set -euo pipefail
-cd "$(dirname "$0")/../.."
-shared=${SHARED:-../shared}
-out=${OUT:-target/experiments/lookahead}
+source "$(dirname "$0")/common.sh" lookahead
 ds=${DS:-"0 2 4 6 8 10"}
-seeds=${SEEDS:-"1 2 3"}
-epochs=${EPOCHS:-12}
-mkdir -p "$out"
-cargo build --release -p mouthpiece
-mp=target/release/mouthpiece
-corpus=$shared/corpora/vcc2016
 runs=$out/lookahead.tsv
 [ -f "$runs" ] || printf 'variant\td\tlatency_ms\tseed\tacc12\tmouth\ttransitions\n' > "$runs"
 

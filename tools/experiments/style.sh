@@ -4,16 +4,7 @@
 # seeds SEEDS) and scores every model against both styles' references on the dev speakers:
 #   $OUT/style.tsv   trained_on scored_against seed acc12 mouth transitions
 #   tools/experiments/style.sh        (env: SHARED, OUT, SEEDS, EPOCHS)
-set -euo pipefail
-cd "$(dirname "$0")/../.."
-shared=${SHARED:-../shared}
-out=${OUT:-target/experiments/style}
-seeds=${SEEDS:-"1 2 3"}
-epochs=${EPOCHS:-12}
-mkdir -p "$out"
-cargo build --release -p mouthpiece
-mp=target/release/mouthpiece
-corpus=$shared/corpora/vcc2016
+source "$(dirname "$0")/common.sh" style
 table=$out/style.tsv
 [ -f "$table" ] || printf 'trained_on\tscored_against\tseed\tacc12\tmouth\ttransitions\n' > "$table"
 for seed in $seeds; do

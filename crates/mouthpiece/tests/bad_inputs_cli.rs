@@ -6,31 +6,18 @@
 //! What each file decodes to is specified by `mouthpiece-io`'s `bad_inputs` test; here the CLI
 //! must agree with the library on every file.
 
+mod common;
+
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use mouthpiece_core::{sync_samples, EngineConfig, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{load_audio, stream_audio, AudioInfo};
 use mouthpiece_io::cues::{read_cues_file, write_cues, CueFormat, CueTrack, WriteOptions};
 
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures")
-}
-
-fn seeded_model(dir: &Path) -> PathBuf {
-    let path = dir.join("seeded.safetensors");
-    std::fs::write(&path, Model::seeded(32, 6, 9).to_bytes()).unwrap();
-    path
-}
-
-fn mouthpiece(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::{fixtures, mouthpiece, seeded_model};
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()

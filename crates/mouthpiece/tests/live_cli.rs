@@ -1,15 +1,16 @@
 //! `mouthpiece live --serve` access options: a non-loopback address without a token is a usage
 //! error (exit 2, before anything starts); `--token` or `MOUTHPIECE_TOKEN` allows it.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
+use common::stderr;
 use mouthpiece_core::Model;
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(name)
+    common::fixtures().join(name)
 }
 
 /// `live --fast` on the fixture clip with a seeded model, plus `args`.
@@ -31,10 +32,6 @@ fn live(args: &[&str], token_env: Option<&str>) -> Output {
         cmd.env("MOUTHPIECE_TOKEN", t);
     }
     cmd.output().unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 #[test]
@@ -70,6 +67,25 @@ fn bad_tokens_and_origins_are_usage_errors() {
     assert_eq!(out.status.code(), Some(2));
     assert!(
         stderr(&out).contains("is not an origin"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn view_listens_on_loopback_only() {
+    let clip = fixture("audio/clip-16k.wav");
+    let cues = fixture("../crates/mouthpiece-io/tests/data/rhubarb/TF2-200012.basic-shapes.tsv");
+    let out = common::mouthpiece(&[
+        "view",
+        clip.to_str().unwrap(),
+        cues.to_str().unwrap(),
+        "--serve",
+        "0.0.0.0:0",
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("loopback addresses only"),
         "{}",
         stderr(&out)
     );

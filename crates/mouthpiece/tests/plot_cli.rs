@@ -1,8 +1,12 @@
 //! `mouthpiece plot`: a chart from a small TSV (decoded again, sized and coloured as promised),
 //! what it refuses to overwrite and how it reports bad data.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
+
+use common::printed;
 
 use mouthpiece_eval::plot::{png, CHART_HEIGHT, CHART_WIDTH, SERIES_COLOURS};
 
@@ -12,14 +16,6 @@ fn plot(args: &[&str]) -> Output {
         .args(args)
         .output()
         .unwrap()
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
 }
 
 fn path(p: &Path) -> &str {
@@ -68,8 +64,12 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
         "12-set accuracy",
     ];
     let out = plot(&args);
-    assert!(out.status.success(), "{}", text(&out));
-    assert!(text(&out).contains("3 series, 7 points"), "{}", text(&out));
+    assert!(out.status.success(), "{}", printed(&out));
+    assert!(
+        printed(&out).contains("3 series, 7 points"),
+        "{}",
+        printed(&out)
+    );
 
     let (width, height, rgb) = decode(&out_png);
     assert_eq!(
@@ -91,14 +91,14 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
     let before = std::fs::read(&out_png).unwrap();
     let again = plot(&args);
     assert!(!again.status.success());
-    assert!(text(&again).contains("--force"), "{}", text(&again));
+    assert!(printed(&again).contains("--force"), "{}", printed(&again));
     assert_eq!(std::fs::read(&out_png).unwrap(), before);
 
     let mut forced = args.to_vec();
     forced[4] = "Another title";
     forced.push("--force");
     let replaced = plot(&forced);
-    assert!(replaced.status.success(), "{}", text(&replaced));
+    assert!(replaced.status.success(), "{}", printed(&replaced));
     assert_ne!(std::fs::read(&out_png).unwrap(), before);
 }
 
@@ -129,8 +129,8 @@ fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
         let data = dir.path().join(format!("bad{i}.tsv"));
         std::fs::write(&data, content).unwrap();
         let out = plot(&[path(&data), "-o", path(&out_png)]);
-        assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-        let message = text(&out);
+        assert_eq!(out.status.code(), Some(1), "{}", printed(&out));
+        let message = printed(&out);
         assert!(
             message.contains(&format!("{}{expected}", data.display())),
             "{content:?}: {message}"
@@ -142,15 +142,15 @@ fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
     let missing = dir.path().join("missing.tsv");
     let out = plot(&[path(&missing), "-o", path(&out_png)]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out).contains(&format!("{}: cannot read", missing.display())));
+    assert!(printed(&out).contains(&format!("{}: cannot read", missing.display())));
 
     let data = dir.path().join("good.tsv");
     std::fs::write(&data, "series\tx\ty\na\t1\t2\n").unwrap();
     let nowhere = dir.path().join("no/such/dir/out.png");
     let out = plot(&[path(&data), "-o", path(&nowhere)]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out).contains(&format!("{}: cannot write", nowhere.display())));
+    assert!(printed(&out).contains(&format!("{}: cannot write", nowhere.display())));
 
     let usage = plot(&[path(&data)]);
-    assert_eq!(usage.status.code(), Some(2), "{}", text(&usage));
+    assert_eq!(usage.status.code(), Some(2), "{}", printed(&usage));
 }

@@ -1,33 +1,15 @@
 //! `mouthpiece sync` and `mouthpiece info` end to end, on the repository's fixtures, with a
 //! seeded model the test writes itself (the binary may have no built-in model).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-use mouthpiece_core::Model;
+use std::path::PathBuf;
+
+use common::{fixtures, mouthpiece, seeded_model, stderr};
 use mouthpiece_io::cues::{read_cues_file_with, CueFormat, ReadOptions};
 
 fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(name)
-}
-
-fn seeded_model(dir: &Path) -> PathBuf {
-    let path = dir.join("seeded.safetensors");
-    std::fs::write(&path, Model::seeded(32, 6, 9).to_bytes()).unwrap();
-    path
-}
-
-fn mouthpiece(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    fixtures().join(name)
 }
 
 const GOOD: [&str; 5] = [

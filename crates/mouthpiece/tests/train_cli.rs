@@ -2,8 +2,12 @@
 //! forced-aligned phones): what it writes, what it refuses, resuming, determinism, and signal
 //! augmentation.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use common::printed;
 
 use mouthpiece_core::Model;
 
@@ -29,21 +33,13 @@ fn train(out: &Path, extra: &[&str]) -> Output {
         .unwrap()
 }
 
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
 #[test]
 fn trains_a_usable_model_and_refuses_to_overwrite_it() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.safetensors");
     let out = train(&model, &["--epochs", "2"]);
-    assert!(out.status.success(), "{}", text(&out));
-    assert!(text(&out).contains("best epoch"), "{}", text(&out));
+    assert!(out.status.success(), "{}", printed(&out));
+    assert!(printed(&out).contains("best epoch"), "{}", printed(&out));
     let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
     assert_eq!(loaded.metadata().hidden, 200);
     assert_eq!(loaded.metadata().shift, 6);
@@ -52,7 +48,7 @@ fn trains_a_usable_model_and_refuses_to_overwrite_it() {
 
     let again = train(&model, &["--epochs", "2"]);
     assert!(!again.status.success());
-    assert!(text(&again).contains("--force"), "{}", text(&again));
+    assert!(printed(&again).contains("--force"), "{}", printed(&again));
 }
 
 #[test]
@@ -70,7 +66,7 @@ fn the_same_seed_gives_the_same_bytes_and_resume_continues() {
         .status
         .success());
     let resumed = train(&b, &["--epochs", "2", "--seed", "4", "--resume"]);
-    assert!(resumed.status.success(), "{}", text(&resumed));
+    assert!(resumed.status.success(), "{}", printed(&resumed));
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
@@ -87,7 +83,7 @@ fn augmentation_adds_copies_and_is_recorded() {
             "speed,vtlp,noise,reverb,phone,copies=2",
         ],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", printed(&out));
     let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
     let recipe = &loaded.metadata().provenance["recipe"];
     assert_eq!(recipe["augment"]["copies"], 2, "{recipe}");
@@ -95,9 +91,9 @@ fn augmentation_adds_copies_and_is_recorded() {
     let bad = train(&dir.path().join("x.safetensors"), &["--augment", "echo"]);
     assert!(!bad.status.success());
     assert!(
-        text(&bad).contains("unknown perturbation \"echo\""),
+        printed(&bad).contains("unknown perturbation \"echo\""),
         "{}",
-        text(&bad)
+        printed(&bad)
     );
 }
 
@@ -109,7 +105,7 @@ fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
         &model,
         &["--epochs", "1", "--past-only-deltas", "--set", "shift=0"],
     );
-    assert!(out.status.success(), "{}", text(&out));
+    assert!(out.status.success(), "{}", printed(&out));
     let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
     assert!(loaded.metadata().features.past_only_deltas);
     assert_eq!(loaded.shift(), 0);
@@ -130,6 +126,6 @@ fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
         ])
         .output()
         .unwrap();
-    assert!(sync.status.success(), "{}", text(&sync));
+    assert!(sync.status.success(), "{}", printed(&sync));
     assert!(String::from_utf8_lossy(&sync.stdout).lines().count() > 2);
 }

@@ -284,22 +284,25 @@ mod tests {
         assert!((base[c.n_mfcc] - floor).abs() < 1e-12);
     }
 
-    #[test]
-    fn pure_tone_peaks_in_its_mel_band() {
-        let (c, mut f) = front();
-        let edges = MelFilterbank::edges_hz(&c);
-        let target = 10;
-        let hz = edges[target + 1];
+    /// The mel band with the most energy for a pure tone at the centre of band `band`.
+    fn loudest_band_for_tone_of_band(warp: VocalTractWarp, band: usize) -> usize {
+        let c = FeatureConfig::default();
+        let mut f = MfccFrontEnd::new(&c, &warp).unwrap();
+        let hz = MelFilterbank::edges_hz(&c)[band + 1];
         let sr = f64::from(c.sample_rate);
         let tone: Vec<f32> = (0..=c.window)
             .map(|n| (0.5 * (2.0 * PI * hz * n as f64 / sr).sin()) as f32)
             .collect();
         f.power_spectrum(&tone);
         f.mel.log_energies(&f.power, &mut f.log_mel);
-        let peak = (0..c.n_mels)
+        (0..c.n_mels)
             .max_by(|&a, &b| f.log_mel[a].total_cmp(&f.log_mel[b]))
-            .unwrap();
-        assert_eq!(peak, target);
+            .unwrap()
+    }
+
+    #[test]
+    fn pure_tone_peaks_in_its_mel_band() {
+        assert_eq!(loudest_band_for_tone_of_band(VocalTractWarp::NONE, 10), 10);
     }
 
     #[test]
@@ -346,19 +349,7 @@ mod tests {
         // With α > 1 the filterbank weight at frequency f is the one the engine gives α·f, so a
         // tone at the centre of band 10 lands in a higher band: formants move up, as for a
         // speaker with a shorter vocal tract.
-        let c = FeatureConfig::default();
-        let edges = MelFilterbank::edges_hz(&c);
-        let hz = edges[11];
-        let mut f = MfccFrontEnd::new(&c, &VocalTractWarp::new(1.15).unwrap()).unwrap();
-        let sr = f64::from(c.sample_rate);
-        let tone: Vec<f32> = (0..=c.window)
-            .map(|n| (0.5 * (2.0 * PI * hz * n as f64 / sr).sin()) as f32)
-            .collect();
-        f.power_spectrum(&tone);
-        f.mel.log_energies(&f.power, &mut f.log_mel);
-        let peak = (0..c.n_mels)
-            .max_by(|&a, &b| f.log_mel[a].total_cmp(&f.log_mel[b]))
-            .unwrap();
+        let peak = loudest_band_for_tone_of_band(VocalTractWarp::new(1.15).unwrap(), 10);
         assert!(peak > 10, "peak in band {peak}");
     }
 }
