@@ -2,23 +2,84 @@
 # Experiment 4 of docs/experiments.md: matching animator styles. Trains the train split on the
 # rule animator's `default` and `smooth` styles (no signal augmentation, at most EPOCHS epochs,
 # seeds SEEDS) and scores every model against both styles' references on the dev speakers:
-#   $OUT/style.tsv   trained_on scored_against seed acc12 mouth transitions
-#   tools/experiments/style.sh        (env: SHARED, OUT, SEEDS, EPOCHS)
+#   $OUT/style.tsv        trained_on scored_against seed acc12 mouth transitions
+#   $OUT/summary.tsv      per trained_on and scored_against: mean, min and max over seeds
+#   $OUT/usage.tsv        viseme usage (% of frames) of each style's references and models
+#   $OUT/transitions.tsv  changes per second of each style's references and models
+#   $OUT/usage.png, $OUT/transitions.png   the paper's Fig. 5 for our two styles
+# The `default` style with d = 6 is the lookahead experiment's `centred` d = 6 run (same flags):
+# its models are reused from $BASELINE (default: the lookahead experiment's folder) when there.
+#   tools/experiments/style.sh        (env: SHARED, OUT, SEEDS, EPOCHS, BASELINE, MP; needs jq)
 source "$(dirname "$0")/common.sh" style
+baseline=${BASELINE:-$(dirname "$out")/lookahead}
 table=$out/style.tsv
 [ -f "$table" ] || printf 'trained_on\tscored_against\tseed\tacc12\tmouth\ttransitions\n' > "$table"
-for seed in $seeds; do
-  for style in default smooth; do
-    model=$out/$style-s$seed.safetensors
+
+score() { # score STYLE SEED: both styles' figures of the model into the table, JSON kept
+  local style=$1 seed=$2 model=$out/$1-s$2.safetensors against
+  for against in default smooth; do
+    $mp eval --model "$model" "$corpus/eval" --speakers TF2,SM2 --style "$against" --quiet \
+      --json > "$model.$against.json"
+    jq -r '.systems[0].overall | [.acc12, .acc_mouth_class, .transition_ratio] | @tsv' \
+      "$model.$against.json" | awk -v t="$style" -v a="$against" -v s="$seed" \
+      '{ printf "%s\t%s\t%s\t%.1f\t%.1f\t%.2f\n", t, a, s, 100 * $1, 100 * $2, $3 }' >> "$table"
+  done
+}
+
+for style in smooth default; do
+  for seed in $seeds; do
     grep -q "^$style	[a-z]*	$seed	" "$table" && continue
-    $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
-      --augment none --epochs "$epochs" --seed "$seed" --style "$style" \
-      --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
-    for against in default smooth; do
-      $mp eval --model "$model" "$corpus/eval" --speakers TF2,SM2 --style "$against" --quiet |
-        awk -v t="$style" -v a="$against" -v s="$seed" \
-          '$1 == "overall" { gsub("%", ""); print t "\t" a "\t" s "\t" $5 "\t" $6 "\t" $8 }' >> "$table"
-    done
+    model=$out/$style-s$seed.safetensors
+    if [ "$style" = default ] && [ -f "$baseline/centred-d6-s$seed.safetensors" ]; then
+      cp "$baseline/centred-d6-s$seed.safetensors" "$model"
+    else
+      $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
+        --augment none --epochs "$epochs" --seed "$seed" --style "$style" \
+        --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
+    fi
+    score "$style" "$seed"
   done
 done
-column -t -s$'\t' "$table"
+
+awk -F'\t' 'NR > 1 {
+    k = $1 "\t" $2; n[k]++; a[k] += $4; m[k] += $5; t[k] += $6
+    if (!(k in lo) || $4 < lo[k]) lo[k] = $4; if (!(k in hi) || $4 > hi[k]) hi[k] = $4
+    if (!(k in mlo) || $5 < mlo[k]) mlo[k] = $5; if (!(k in mhi) || $5 > mhi[k]) mhi[k] = $5
+  } END {
+    print "trained_on\tscored_against\tseeds\tacc12\tacc12_min\tacc12_max\tmouth\tmouth_min\tmouth_max\ttransitions"
+    for (k in n) printf "%s\t%d\t%.1f\t%.1f\t%.1f\t%.1f\t%.1f\t%.1f\t%.2f\n", k, n[k], a[k] / n[k], lo[k], hi[k], m[k] / n[k], mlo[k], mhi[k], t[k] / n[k]
+  }' "$table" | sort > "$out/summary.tsv"
+column -t -s$'\t' "$out/summary.tsv"
+
+# Fig. 5 from each model's own-style scoring: the confusion matrix's rows are the references'
+# viseme usage, its columns the model's; the references are the same for every seed.
+names='["Neutral","Ah","D","Ee","F","L","M","Oh","R","S","Uh","W-Oo"]'
+printf 'series\tx\ty\tlow\thigh\n' > "$out/usage.tsv"
+printf 'series\tx\ty\tlow\thigh\n' > "$out/transitions.tsv"
+for style in default smooth; do
+  jsons=()
+  for seed in $seeds; do jsons+=("$out/$style-s$seed.safetensors.$style.json"); done
+  jq -rs --arg style "$style" --argjson names "$names" '
+    def pct(row): row | (add) as $n | map(100 * . / $n);
+    def spread(f): map(f) | [add / length, min, max];
+    (map(.systems[0].overall.counts.confusion12) ) as $m |
+    ($m[0] | map(add)) as $ref |
+    ($m | map(transpose | map(add))) as $pred |
+    range(12) as $i |
+    [$style + " references", $names[$i], pct($ref)[$i], "", ""],
+    ([$style + " model", $names[$i]] + ($pred | spread(pct(.)[$i]))) |
+    map(if type == "number" then (. * 10 | round / 10) else . end) | @tsv' "${jsons[@]}" \
+    >> "$out/usage.tsv"
+  jq -rs --arg style "$style" '
+    map(.systems[0].overall) as $o |
+    ["references", $style, $o[0].gt_changes_per_s, "", ""],
+    ["models", $style] + ($o | map(.pred_changes_per_s) | [add / length, min, max]) |
+    map(if type == "number" then (. * 100 | round / 100) else . end) | @tsv' "${jsons[@]}" \
+    >> "$out/transitions.tsv"
+done
+if $mp plot --help 2>/dev/null | grep -q -- --bars; then
+  $mp plot "$out/usage.tsv" --bars -o "$out/usage.png" --force \
+    --title "Viseme usage by style (VCC2016 dev, eval sentences)" --y-label "% of frames"
+  $mp plot "$out/transitions.tsv" --bars -o "$out/transitions.png" --force \
+    --title "Viseme changes per second by style" --y-label "changes per second"
+fi
