@@ -1,5 +1,6 @@
-//! `mouthpiece plot`: a chart from a small TSV (decoded again, sized and coloured as promised),
-//! what it refuses to overwrite and how it reports bad data.
+//! `mouthpiece plot`: a line chart and, with `--bars`, a bar chart from a small TSV (decoded
+//! again, sized and coloured as promised), what it refuses to overwrite and how it reports bad
+//! data.
 
 mod common;
 
@@ -153,4 +154,119 @@ fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
 
     let usage = plot(&[path(&data)]);
     assert_eq!(usage.status.code(), Some(2), "{}", printed(&usage));
+}
+
+const USAGE: &str = "\
+# viseme usage per style, % of frames; Rhubarb has no L
+series\tx\ty\tlow\thigh
+Animator A\tNeutral\t35.5\t33.0\t38.0
+Animator A\tAh\t9.7\t9.0\t10.5
+Animator A\tL\t5.1\t4.8\t5.5
+Animator A\tW-Oo\t4.9\t4.5\t5.2
+Rhubarb\tNeutral\t51.0
+Rhubarb\tAh\t6.6
+Rhubarb\tW-Oo\t0.4
+Mouthpiece\tNeutral\t37.1\t31.9\t40.8
+Mouthpiece\tAh\t5.2\t\t5.8
+Mouthpiece\tL\t8.2
+Mouthpiece\tW-Oo\t3.9
+";
+
+#[test]
+fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("usage.tsv");
+    std::fs::write(&data, USAGE).unwrap();
+    let out_png = dir.path().join("usage.png");
+    let args = [
+        path(&data),
+        "-o",
+        path(&out_png),
+        "--bars",
+        "--title",
+        "Viseme usage per style",
+        "--x-label",
+        "viseme",
+        "--y-label",
+        "% of frames",
+    ];
+    let out = plot(&args);
+    assert!(out.status.success(), "{}", printed(&out));
+    assert!(
+        printed(&out).contains("3 series, 4 categories, 11 bars"),
+        "{}",
+        printed(&out)
+    );
+
+    let (width, height, rgb) = decode(&out_png);
+    assert_eq!(
+        (width as usize, height as usize),
+        (CHART_WIDTH, CHART_HEIGHT)
+    );
+    let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
+    assert_eq!(pixels[0], [255, 255, 255], "white background");
+    for (i, colour) in SERIES_COLOURS.iter().enumerate() {
+        let n = pixels.iter().filter(|p| **p == colour).count();
+        if i < 3 {
+            // Bars several pixels wide and tall, plus the legend swatch.
+            assert!(n > 1000, "series {i}: {n} pixels of {colour:?}");
+        } else {
+            assert_eq!(n, 0, "colour {i} is not used by three series");
+        }
+    }
+    // Not the line chart of the same file (which refuses it: `x` is not a number there).
+    let lines = plot(&[path(&data), "-o", path(&dir.path().join("lines.png"))]);
+    assert_eq!(lines.status.code(), Some(1), "{}", printed(&lines));
+    assert!(printed(&lines).contains(":3: `x` is \"Neutral\": not a number"));
+
+    let before = std::fs::read(&out_png).unwrap();
+    let again = plot(&args);
+    assert_eq!(again.status.code(), Some(1), "{}", printed(&again));
+    assert!(printed(&again).contains("--force"), "{}", printed(&again));
+    assert_eq!(std::fs::read(&out_png).unwrap(), before);
+
+    let mut forced = args.to_vec();
+    forced[5] = "Another title";
+    forced.push("--force");
+    let replaced = plot(&forced);
+    assert!(replaced.status.success(), "{}", printed(&replaced));
+    assert_ne!(std::fs::read(&out_png).unwrap(), before);
+}
+
+#[test]
+fn bars_report_bad_data_with_file_and_line_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_png = dir.path().join("out.png");
+    let cases = [
+        (
+            "series\tx\ty\na\tAh\t12\na\tEe\tlots\n",
+            ":3: `y` is \"lots\": not a number",
+        ),
+        (
+            "series\tx\ty\na\t\t12\n",
+            ":2: `x` is empty (for bars it is the category's name)",
+        ),
+        (
+            "series\tx\ty\na\tAh\t12\na\tAh\t13\n",
+            ":3: a second bar of series \"a\" in category \"Ah\" (the first is on line 2)",
+        ),
+        (
+            "series\tx\ty\tlow\thigh\na\tAh\t5\t6\t4\n",
+            ":2: `low` 6 is above `high` 4",
+        ),
+        ("series\tx\ty\n", ": no data lines after the header"),
+    ];
+    for (i, (content, expected)) in cases.iter().enumerate() {
+        let data = dir.path().join(format!("bad{i}.tsv"));
+        std::fs::write(&data, content).unwrap();
+        let out = plot(&[path(&data), "-o", path(&out_png), "--bars"]);
+        assert_eq!(out.status.code(), Some(1), "{}", printed(&out));
+        let message = printed(&out);
+        assert!(
+            message.contains(&format!("{}{expected}", data.display())),
+            "{content:?}: {message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+        assert!(!out_png.exists());
+    }
 }

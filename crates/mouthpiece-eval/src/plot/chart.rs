@@ -96,8 +96,8 @@ const MARKER_RADIUS: f64 = 4.5;
 const LINE_WIDTH: f64 = 2.5;
 /// Legend names longer than this are shortened.
 const LEGEND_CHARS: usize = 20;
-/// Length of the line sample before a legend name.
-const SWATCH: usize = 28;
+/// Length of the sample before a legend name.
+pub(super) const SWATCH: usize = 28;
 /// Space shown beyond the outer ticks, as a share of their distance.
 const VIEW_PAD: f64 = 0.03;
 /// Largest magnitude drawn (so that no axis arithmetic overflows).
@@ -109,45 +109,17 @@ fn render(chart: &Chart) -> Result<Canvas, String> {
     let points = || chart.series.iter().flat_map(|s| s.points.iter());
     let (x_min, x_max) = extent(points().map(|p| p.x));
     let (y_min, y_max) = extent(points().flat_map(|p| [Some(p.y), p.low, p.high]).flatten());
-
-    let (w, h) = (CHART_WIDTH, CHART_HEIGHT);
-    let mut c = Canvas::new(w, h);
-
-    // Vertical layout: title, plot area, x tick labels, x axis name.
-    let title = truncate(&chart.title, (w - 2 * MARGIN) / ADVANCE);
-    c.text((w - text_width(&title)) / 2, MARGIN, &title, INK);
-    let plot_top = MARGIN + LINE + 16;
-    let x_label_h = if chart.x_label.is_empty() {
-        0
-    } else {
-        LINE + 6
-    };
-    let plot_bottom = h - MARGIN - x_label_h - LINE - TICK_GAP - TICK;
-    let plot_h = plot_bottom - plot_top;
-
-    // Horizontal layout: y axis name, y tick labels, plot area, legend.
     let y_axis = nice_axis(y_min, y_max, 6);
-    let y_labels: Vec<String> = y_axis.ticks.iter().map(|&v| y_axis.label(v)).collect();
-    let y_label_w = y_labels.iter().map(|l| text_width(l)).max().unwrap_or(0);
-    let y_name_w = if chart.y_label.is_empty() {
-        0
-    } else {
-        LINE + 8
-    };
-    let plot_left = MARGIN + y_name_w + y_label_w + TICK_GAP + TICK;
-    let names: Vec<String> = chart
-        .series
-        .iter()
-        .map(|s| truncate(&s.name, LEGEND_CHARS))
-        .collect();
-    let has_legend = names.iter().any(|n| !n.is_empty());
-    let legend_w = if has_legend {
-        16 + SWATCH + 8 + names.iter().map(|n| text_width(n)).max().unwrap_or(0)
-    } else {
-        0
-    };
-    let plot_right = w - MARGIN - legend_w;
-    let plot_w = plot_right.saturating_sub(plot_left);
+    let names = chart.series.iter().map(|s| s.name.as_str());
+    let mut f = Frame::new(
+        &chart.title,
+        (&chart.x_label, &chart.y_label),
+        names,
+        &y_axis,
+        y_axis.view(),
+        |_| 1,
+    );
+    let (plot_w, plot_h) = (f.right - f.left, f.bottom - f.top);
 
     // As many x ticks as their labels leave room for.
     let x_axis = (1..=8)
@@ -159,85 +131,194 @@ fn render(chart: &Chart) -> Result<Canvas, String> {
             widest.unwrap_or(0) + 2 * ADVANCE <= plot_w / intervals
         })
         .unwrap_or_else(|| nice_axis(x_min, x_max, 1));
+    let ((x0, x1), left) = (x_axis.view(), f.left as f64);
+    let px = |x: f64| left + (x - x0) / (x1 - x0) * plot_w as f64;
 
-    let ((x0, x1), (y0, y1)) = (x_axis.view(), y_axis.view());
-    let px = |x: f64| plot_left as f64 + (x - x0) / (x1 - x0) * plot_w as f64;
-    let py = |y: f64| plot_bottom as f64 - (y - y0) / (y1 - y0) * plot_h as f64;
-
-    // Grid, ticks and their labels.
-    for (&v, label) in y_axis.ticks.iter().zip(&y_labels) {
-        let y = py(v).round() as usize;
-        c.rect(plot_left, y, plot_w, 1, GRID);
-        c.rect(plot_left - TICK, y, TICK, 1, INK);
-        let label_x = plot_left - TICK - TICK_GAP - text_width(label);
-        c.text(label_x, y.saturating_sub(GLYPH_HEIGHT / 2), label, INK);
-    }
     for &v in &x_axis.ticks {
         let x = px(v).round() as usize;
         let label = x_axis.label(v);
-        c.rect(x, plot_top, 1, plot_h, GRID);
-        c.rect(x, plot_bottom, 1, TICK, INK);
-        let label_w = text_width(&label);
-        let label_x = x.saturating_sub(label_w / 2).min(w - label_w);
-        c.text(label_x, plot_bottom + TICK + TICK_GAP, &label, INK);
-    }
-
-    // Axis names.
-    if !chart.x_label.is_empty() {
-        let name = truncate(&chart.x_label, plot_w / ADVANCE);
-        let x = plot_left + (plot_w.saturating_sub(text_width(&name))) / 2;
-        c.text(x, h - MARGIN - GLYPH_HEIGHT, &name, INK);
-    }
-    if !chart.y_label.is_empty() {
-        let name = truncate(&chart.y_label, plot_h / ADVANCE);
-        let y = plot_top + (plot_h + text_width(&name)) / 2;
-        c.text_up(MARGIN, y, &name, INK);
+        f.canvas.rect(x, f.top, 1, plot_h, GRID);
+        f.x_tick(x, 0, &label);
     }
 
     // The data: error bars, then the line, then the markers of each series in turn.
     for (i, series) in chart.series.iter().enumerate() {
-        let colour = SERIES_COLOURS[i % SERIES_COLOURS.len()];
+        let colour = series_colour(i);
         let marker = Marker::of(i);
         let mut points = series.points.clone();
         points.sort_by(|a, b| a.x.total_cmp(&b.x));
         for p in &points {
             if p.low.is_some() || p.high.is_some() {
                 let x = px(p.x).round() as usize;
-                let (a, b) = (py(p.high.unwrap_or(p.y)), py(p.low.unwrap_or(p.y)));
-                let (top, bottom) = (a.min(b).round() as usize, a.max(b).round() as usize);
-                c.rect(x - 1, top, 2, bottom - top + 1, colour);
-                c.rect(x - 5, top, 10, 2, colour);
-                c.rect(x - 5, bottom - 1, 10, 2, colour);
+                let ends = (f.py(p.high.unwrap_or(p.y)), f.py(p.low.unwrap_or(p.y)));
+                error_bar(&mut f.canvas, x, ends, 5, colour);
             }
         }
-        for pair in points.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            c.line(px(a.x), py(a.y), px(b.x), py(b.y), LINE_WIDTH, colour);
+        let at: Vec<(f64, f64)> = points.iter().map(|p| (px(p.x), f.py(p.y))).collect();
+        for pair in at.windows(2) {
+            let ((x0, y0), (x1, y1)) = (pair[0], pair[1]);
+            f.canvas.line(x0, y0, x1, y1, LINE_WIDTH, colour);
         }
-        for p in &points {
-            marker.draw(&mut c, px(p.x), py(p.y), colour);
+        for &(x, y) in &at {
+            marker.draw(&mut f.canvas, x, y, colour);
         }
     }
-    c.rect_outline(plot_left, plot_top, plot_w + 1, plot_h + 1, INK);
+    Ok(f.finish(|c, x, mid, i| {
+        let colour = series_colour(i);
+        c.line(x as f64, mid, (x + SWATCH) as f64, mid, LINE_WIDTH, colour);
+        Marker::of(i).draw(c, (x + SWATCH / 2) as f64, mid, colour);
+    }))
+}
 
-    // Legend, right of the plot area.
-    if has_legend {
-        let x = plot_right + 16;
-        let room = (plot_bottom - plot_top) / (LINE + 8);
-        for (i, name) in names.iter().enumerate() {
-            let y = plot_top + 4 + i * (LINE + 8);
-            if i + 1 == room && names.len() > room {
-                c.text(x, y, &format!("+{} more", names.len() - i), INK);
-                break;
-            }
-            let colour = SERIES_COLOURS[i % SERIES_COLOURS.len()];
-            let mid = (y + GLYPH_HEIGHT / 2) as f64;
-            c.line(x as f64, mid, (x + SWATCH) as f64, mid, LINE_WIDTH, colour);
-            Marker::of(i).draw(&mut c, (x + SWATCH / 2) as f64, mid, colour);
-            c.text(x + SWATCH + 8, y, name, INK);
+/// Series `i`'s colour (the palette repeats after eight).
+pub(super) fn series_colour(i: usize) -> [u8; 3] {
+    SERIES_COLOURS[i % SERIES_COLOURS.len()]
+}
+
+/// What line and bar charts share: the title, a plot area with a y axis of nice ticks and
+/// grid lines left of it, the axis names, a frame and a legend right of it. Each chart draws
+/// its own x axis and data in between [`Frame::new`] and [`Frame::finish`].
+pub(super) struct Frame {
+    pub(super) canvas: Canvas,
+    /// The plot area, in pixels (right and bottom on the frame).
+    pub(super) left: usize,
+    pub(super) right: usize,
+    pub(super) top: usize,
+    pub(super) bottom: usize,
+    /// The values at the bottom and top of the plot area.
+    y_view: (f64, f64),
+    /// Legend entries, shortened.
+    names: Vec<String>,
+}
+
+impl Frame {
+    /// Lays out and draws the title, the y axis (`y_axis`'s ticks, `y_view` shown) and the
+    /// axis names `(x, y)` (empty: none), leaving room for the legend of `series` and for as
+    /// many lines of x tick labels as `x_tick_rows` asks for, given the plot area's width.
+    pub(super) fn new<'a>(
+        title: &str,
+        (x_label, y_label): (&str, &str),
+        series: impl IntoIterator<Item = &'a str>,
+        y_axis: &Axis,
+        y_view: (f64, f64),
+        x_tick_rows: impl FnOnce(usize) -> usize,
+    ) -> Frame {
+        let (w, h) = (CHART_WIDTH, CHART_HEIGHT);
+        let mut c = Canvas::new(w, h);
+
+        // Horizontal layout: y axis name, y tick labels, plot area, legend.
+        let y_labels: Vec<String> = y_axis.ticks.iter().map(|&v| y_axis.label(v)).collect();
+        let y_label_w = y_labels.iter().map(|l| text_width(l)).max().unwrap_or(0);
+        let y_name_w = if y_label.is_empty() { 0 } else { LINE + 8 };
+        let left = MARGIN + y_name_w + y_label_w + TICK_GAP + TICK;
+        let names: Vec<String> = series
+            .into_iter()
+            .map(|s| truncate(s, LEGEND_CHARS))
+            .collect();
+        let legend_w = if names.iter().any(|n| !n.is_empty()) {
+            16 + SWATCH + 8 + names.iter().map(|n| text_width(n)).max().unwrap_or(0)
+        } else {
+            0
+        };
+        let right = (w - MARGIN - legend_w).max(left);
+        let plot_w = right - left;
+
+        // Vertical layout: title, plot area, x tick labels, x axis name.
+        let title = truncate(title, (w - 2 * MARGIN) / ADVANCE);
+        c.text((w - text_width(&title)) / 2, MARGIN, &title, INK);
+        let top = MARGIN + LINE + 16;
+        let x_label_h = if x_label.is_empty() { 0 } else { LINE + 6 };
+        let rows = x_tick_rows(plot_w).max(1);
+        let bottom = h - MARGIN - x_label_h - rows * LINE - TICK_GAP - TICK;
+        let plot_h = bottom - top;
+
+        let (y0, y1) = y_view;
+        let py = |y: f64| bottom as f64 - (y - y0) / (y1 - y0) * plot_h as f64;
+        for (&v, label) in y_axis.ticks.iter().zip(&y_labels) {
+            let y = py(v).round() as usize;
+            c.rect(left, y, plot_w, 1, GRID);
+            c.rect(left - TICK, y, TICK, 1, INK);
+            let label_x = left - TICK - TICK_GAP - text_width(label);
+            c.text(label_x, y.saturating_sub(GLYPH_HEIGHT / 2), label, INK);
+        }
+
+        // Axis names.
+        if !x_label.is_empty() {
+            let name = truncate(x_label, plot_w / ADVANCE);
+            let x = left + (plot_w.saturating_sub(text_width(&name))) / 2;
+            c.text(x, h - MARGIN - GLYPH_HEIGHT, &name, INK);
+        }
+        if !y_label.is_empty() {
+            let name = truncate(y_label, plot_h / ADVANCE);
+            let y = top + (plot_h + text_width(&name)) / 2;
+            c.text_up(MARGIN, y, &name, INK);
+        }
+        Frame {
+            canvas: c,
+            left,
+            right,
+            top,
+            bottom,
+            y_view,
+            names,
         }
     }
-    Ok(c)
+
+    /// The image row of the value `y`.
+    pub(super) fn py(&self, y: f64) -> f64 {
+        let (y0, y1) = self.y_view;
+        self.bottom as f64 - (y - y0) / (y1 - y0) * (self.bottom - self.top) as f64
+    }
+
+    /// An x tick mark at column `x`, and `label` centred under it (kept inside the image) in
+    /// line `row` (0: the first) of the tick labels.
+    pub(super) fn x_tick(&mut self, x: usize, row: usize, label: &str) {
+        self.canvas.rect(x, self.bottom, 1, TICK, INK);
+        let label_w = text_width(label);
+        let label_x = x
+            .saturating_sub(label_w / 2)
+            .min(CHART_WIDTH.saturating_sub(label_w));
+        let y = self.bottom + TICK + TICK_GAP + row * LINE;
+        self.canvas.text(label_x, y, label, INK);
+    }
+
+    /// Frames the plot area and writes the legend right of it, `swatch(canvas, x, y, i)`
+    /// drawing series i's sample from (x, y) (the middle of its line of text) rightwards.
+    pub(super) fn finish(mut self, swatch: impl Fn(&mut Canvas, usize, f64, usize)) -> Canvas {
+        let (w, h) = (self.right - self.left, self.bottom - self.top);
+        let c = &mut self.canvas;
+        c.rect_outline(self.left, self.top, w + 1, h + 1, INK);
+        if self.names.iter().any(|n| !n.is_empty()) {
+            let x = self.right + 16;
+            let room = h / (LINE + 8);
+            for (i, name) in self.names.iter().enumerate() {
+                let y = self.top + 4 + i * (LINE + 8);
+                if i + 1 == room && self.names.len() > room {
+                    c.text(x, y, &format!("+{} more", self.names.len() - i), INK);
+                    break;
+                }
+                swatch(c, x, (y + GLYPH_HEIGHT / 2) as f64, i);
+                c.text(x + SWATCH + 8, y, name, INK);
+            }
+        }
+        self.canvas
+    }
+}
+
+/// An error bar at column `x` between the image rows `ends` (either way round): a stem two
+/// pixels wide with caps reaching `cap` pixels either side.
+pub(super) fn error_bar(c: &mut Canvas, x: usize, ends: (f64, f64), cap: usize, colour: [u8; 3]) {
+    let (a, b) = ends;
+    let (top, bottom) = (a.min(b).round() as usize, a.max(b).round() as usize);
+    c.rect(x.saturating_sub(1), top, 2, bottom - top + 1, colour);
+    c.rect(x.saturating_sub(cap), top, 2 * cap, 2, colour);
+    c.rect(
+        x.saturating_sub(cap),
+        bottom.saturating_sub(1),
+        2 * cap,
+        2,
+        colour,
+    );
 }
 
 /// Refuses what cannot be drawn, naming the series and point.
@@ -252,30 +333,38 @@ fn check(chart: &Chart) -> Result<(), String> {
     for s in &chart.series {
         for (i, p) in s.points.iter().enumerate() {
             let at = || format!("series {:?}, point {}", s.name, i + 1);
-            let values = [
-                ("x", Some(p.x)),
-                ("y", Some(p.y)),
-                ("low", p.low),
-                ("high", p.high),
-            ];
-            for (what, v) in values {
-                if let Some(v) = v {
-                    if !v.is_finite() || v.abs() > MAX_VALUE {
-                        return Err(format!("{}: {what} is {v}", at()));
-                    }
-                }
-            }
-            if let (Some(low), Some(high)) = (p.low, p.high) {
-                if low > high {
-                    return Err(format!("{}: low {low} is above high {high}", at()));
-                }
-            }
+            check_values(at, &[("x", p.x), ("y", p.y)], p.low, p.high)?;
         }
     }
     Ok(())
 }
 
-fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// Refuses a value (the named `values`, an error bar's `low` and `high`) that is not finite
+/// or beyond ±1e300, and an error bar whose low is above its high; `at` says where.
+pub(super) fn check_values(
+    at: impl Fn() -> String,
+    values: &[(&str, f64)],
+    low: Option<f64>,
+    high: Option<f64>,
+) -> Result<(), String> {
+    let ends = [("low", low), ("high", high)];
+    let all = values.iter().map(|&(what, v)| (what, Some(v))).chain(ends);
+    for (what, v) in all {
+        if let Some(v) = v {
+            if !v.is_finite() || v.abs() > MAX_VALUE {
+                return Err(format!("{}: {what} is {v}", at()));
+            }
+        }
+    }
+    if let (Some(low), Some(high)) = (low, high) {
+        if low > high {
+            return Err(format!("{}: low {low} is above high {high}", at()));
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     })
@@ -321,7 +410,7 @@ impl Marker {
 
 /// An axis: its range (the outer ticks) and ticks `step` apart, step being 1, 2 or 5 × 10^exp.
 #[derive(Clone, Debug, PartialEq)]
-struct Axis {
+pub(super) struct Axis {
     lo: f64,
     hi: f64,
     ticks: Vec<f64>,
@@ -333,7 +422,7 @@ struct Axis {
 /// Ticks covering `min..=max` at the smallest 1/2/5 × 10^k step that makes at most
 /// `max_intervals` intervals of the data's span (the outer ticks may add one). A range
 /// narrower than a billionth of its values' size is widened by ±10% (±1 around zero).
-fn nice_axis(min: f64, max: f64, max_intervals: usize) -> Axis {
+pub(super) fn nice_axis(min: f64, max: f64, max_intervals: usize) -> Axis {
     let (mut min, mut max) = (min.min(max), min.max(max));
     let scale = min.abs().max(max.abs());
     if max - min <= 1e-9 * scale || max - min < 1e-250 {
@@ -368,9 +457,18 @@ fn nice_axis(min: f64, max: f64, max_intervals: usize) -> Axis {
 impl Axis {
     /// The range shown: the outer ticks and a little space beyond them, so that markers and
     /// error bar caps there are not cut by the frame.
-    fn view(&self) -> (f64, f64) {
+    pub(super) fn view(&self) -> (f64, f64) {
         let pad = VIEW_PAD * (self.hi - self.lo);
         (self.lo - pad, self.hi + pad)
+    }
+
+    /// [`Axis::view`] without the space beyond an outer tick at zero, where bars stand.
+    pub(super) fn view_from_zero(&self) -> (f64, f64) {
+        let (lo, hi) = self.view();
+        (
+            if self.lo == 0.0 { 0.0 } else { lo },
+            if self.hi == 0.0 { 0.0 } else { hi },
+        )
     }
 
     /// A tick's label: as many decimals as the step needs ("0.55", "10"), or in e-notation
@@ -431,20 +529,25 @@ pub enum DataError {
 
 /// Reads chart series from a TSV file; see [`parse_series_tsv`].
 pub fn read_series_tsv(path: &Path) -> Result<Vec<Series>, DataError> {
+    parse_series_tsv(&read_text(path)?, &path.display().to_string())
+}
+
+/// The text of a data file, or a [`DataError`] naming it (and, for bytes that are not
+/// UTF-8, their line).
+pub(super) fn read_text(path: &Path) -> Result<String, DataError> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|error| DataError::Read {
         path: name.clone(),
         error,
     })?;
-    let text = String::from_utf8(bytes).map_err(|e| {
+    String::from_utf8(bytes).map_err(|e| {
         let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         DataError::Line {
-            path: name.clone(),
+            path: name,
             line: 1 + valid.iter().filter(|&&b| b == b'\n').count(),
             message: "not UTF-8 text".to_string(),
         }
-    })?;
-    parse_series_tsv(&text, &name)
+    })
 }
 
 /// Parses chart series from tab-separated text: a header line naming the columns `series`,
@@ -453,10 +556,41 @@ pub fn read_series_tsv(path: &Path) -> Result<Vec<Series>, DataError> {
 /// blank lines and lines starting with `#` are skipped. Series keep the order in which they
 /// first appear. Errors name `source` and the line.
 pub fn parse_series_tsv(text: &str, source: &str) -> Result<Vec<Series>, DataError> {
+    let mut order = FirstSeen::default();
+    let mut series: Vec<Series> = Vec::new();
+    parse_tsv(text, source, |cells, _| {
+        let name = cells.series()?;
+        let x = cells.x_number()?;
+        let (y, low, high) = cells.values()?;
+        let i = order.index(name);
+        if i == series.len() {
+            series.push(Series {
+                name: name.to_string(),
+                points: Vec::new(),
+            });
+        }
+        series[i].points.push(Point { x, y, low, high });
+        Ok(())
+    })?;
+    Ok(series)
+}
+
+/// Reads the header of a data file (see [`parse_series_tsv`]) and hands each data line, with
+/// its 1-based number, to `row`; an error it returns is reported with `source` and the line.
+/// A file without a header line or without data lines is refused.
+pub(super) fn parse_tsv(
+    text: &str,
+    source: &str,
+    mut row: impl FnMut(&Cells, usize) -> Result<(), String>,
+) -> Result<(), DataError> {
     let line_error = |line: usize, message: String| DataError::Line {
         path: source.to_string(),
         line,
         message,
+    };
+    let file_error = |message: &str| DataError::File {
+        path: source.to_string(),
+        message: message.to_string(),
     };
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
@@ -465,38 +599,37 @@ pub fn parse_series_tsv(text: &str, source: &str) -> Result<Vec<Series>, DataErr
         .map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l)))
         .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     let Some((header_line, header)) = lines.next() else {
-        return Err(DataError::File {
-            path: source.to_string(),
-            message: "no header line (the file is empty)".to_string(),
-        });
+        return Err(file_error("no header line (the file is empty)"));
     };
     let columns = Columns::parse(header).map_err(|m| line_error(header_line, m))?;
-
-    let mut series: Vec<Series> = Vec::new();
-    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut rows = 0;
     for (n, line) in lines {
-        let (name, point) = columns.row(line).map_err(|m| line_error(n, m))?;
-        let i = *index.entry(name.to_string()).or_insert_with(|| {
-            series.push(Series {
-                name: name.to_string(),
-                points: Vec::new(),
-            });
-            series.len() - 1
-        });
-        series[i].points.push(point);
+        row(&columns.cells(line), n).map_err(|m| line_error(n, m))?;
+        rows += 1;
     }
-    if series.is_empty() {
-        return Err(DataError::File {
-            path: source.to_string(),
-            message: "no data lines after the header".to_string(),
-        });
+    if rows == 0 {
+        return Err(file_error("no data lines after the header"));
     }
-    Ok(series)
+    Ok(())
+}
+
+/// Names numbered in order of first appearance.
+#[derive(Debug, Default)]
+pub(super) struct FirstSeen {
+    index: HashMap<String, usize>,
+}
+
+impl FirstSeen {
+    /// The number of `name`: the number of names seen before it, if it is new.
+    pub(super) fn index(&mut self, name: &str) -> usize {
+        let next = self.index.len();
+        *self.index.entry(name.to_string()).or_insert(next)
+    }
 }
 
 /// Where each column is, from the header.
 #[derive(Debug)]
-struct Columns {
+pub(super) struct Columns {
     series: usize,
     x: usize,
     y: usize,
@@ -557,58 +690,101 @@ impl Columns {
         ))
     }
 
-    /// One data line's series name and point.
-    fn row<'a>(&self, line: &'a str) -> Result<(&'a str, Point), String> {
-        let fields: Vec<&str> = line.split('\t').collect();
-        let field = |i: usize| -> Result<&'a str, String> {
-            fields.get(i).map(|f| f.trim()).ok_or_else(|| {
-                let mut m = format!(
-                    "{} field{} where the header has `{}` as field {}",
-                    fields.len(),
-                    if fields.len() == 1 { "" } else { "s" },
-                    self.names[i],
-                    i + 1
-                );
-                if fields.len() == 1 && line.contains([' ', ',']) {
-                    m.push_str(" (fields must be separated by tabs)");
-                }
-                m
-            })
-        };
-        let number = |i: usize| -> Result<Option<f64>, String> {
-            let text = field(i)?;
-            if text.is_empty() {
-                return Ok(None);
-            }
-            match text.parse::<f64>() {
-                Ok(v) if v.is_finite() && v.abs() <= MAX_VALUE => Ok(Some(v)),
-                Ok(_) => Err(format!(
-                    "`{}` is {text:?}: not a finite number",
-                    self.names[i]
-                )),
-                Err(_) => Err(format!("`{}` is {text:?}: not a number", self.names[i])),
-            }
-        };
-        let required = |i: usize| -> Result<f64, String> {
-            number(i)?.ok_or_else(|| format!("`{}` is empty", self.names[i]))
-        };
-        let name = field(self.series)?;
+    fn cells<'a>(&'a self, line: &'a str) -> Cells<'a> {
+        Cells {
+            columns: self,
+            line,
+            fields: line.split('\t').collect(),
+        }
+    }
+}
+
+/// One data line's fields, read by column with messages that name the column.
+pub(super) struct Cells<'a> {
+    columns: &'a Columns,
+    line: &'a str,
+    fields: Vec<&'a str>,
+}
+
+impl<'a> Cells<'a> {
+    /// The `series` cell, which must not be empty.
+    pub(super) fn series(&self) -> Result<&'a str, String> {
+        let name = self.field(self.columns.series)?;
         if name.is_empty() {
             return Err("the series name is empty".to_string());
         }
-        let (x, y) = (required(self.x)?, required(self.y)?);
-        // A line may stop before optional columns it leaves empty.
+        Ok(name)
+    }
+
+    /// The `x` cell as text (trimmed, maybe empty).
+    pub(super) fn x_text(&self) -> Result<&'a str, String> {
+        self.field(self.columns.x)
+    }
+
+    /// The `x` cell as a number.
+    pub(super) fn x_number(&self) -> Result<f64, String> {
+        self.required(self.columns.x)
+    }
+
+    /// `y`, and the error bar ends `low` and `high` (a line may stop before these optional
+    /// columns, or leave them empty), refused if low is above high.
+    pub(super) fn values(&self) -> Result<(f64, Option<f64>, Option<f64>), String> {
+        let y = self.required(self.columns.y)?;
         let optional = |at: Option<usize>| match at {
-            Some(i) if i < fields.len() => number(i),
+            Some(i) if i < self.fields.len() => self.number(i),
             _ => Ok(None),
         };
-        let (low, high) = (optional(self.low)?, optional(self.high)?);
+        let (low, high) = (optional(self.columns.low)?, optional(self.columns.high)?);
         if let (Some(low), Some(high)) = (low, high) {
             if low > high {
                 return Err(format!("`low` {low} is above `high` {high}"));
             }
         }
-        Ok((name, Point { x, y, low, high }))
+        Ok((y, low, high))
+    }
+
+    /// The name of column `i`, for messages.
+    fn name(&self, i: usize) -> &str {
+        &self.columns.names[i]
+    }
+
+    /// The name of the `x` column as the header spells it.
+    pub(super) fn x_name(&self) -> &str {
+        self.name(self.columns.x)
+    }
+
+    fn field(&self, i: usize) -> Result<&'a str, String> {
+        self.fields.get(i).map(|f| f.trim()).ok_or_else(|| {
+            let n = self.fields.len();
+            let mut m = format!(
+                "{n} field{} where the header has `{}` as field {}",
+                if n == 1 { "" } else { "s" },
+                self.name(i),
+                i + 1
+            );
+            if n == 1 && self.line.contains([' ', ',']) {
+                m.push_str(" (fields must be separated by tabs)");
+            }
+            m
+        })
+    }
+
+    fn number(&self, i: usize) -> Result<Option<f64>, String> {
+        let text = self.field(i)?;
+        if text.is_empty() {
+            return Ok(None);
+        }
+        let name = self.name(i);
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() && v.abs() <= MAX_VALUE => Ok(Some(v)),
+            Ok(_) => Err(format!("`{name}` is {text:?}: not a finite number")),
+            Err(_) => Err(format!("`{name}` is {text:?}: not a number")),
+        }
+    }
+
+    fn required(&self, i: usize) -> Result<f64, String> {
+        self.number(i)?
+            .ok_or_else(|| format!("`{}` is empty", self.name(i)))
     }
 }
 

@@ -1,12 +1,15 @@
 //! PNG plots without plotting software: confusion heat maps ([`write_confusion12`],
-//! [`write_confusion_class`]) and line charts with error bars ([`write_chart`], with
-//! [`read_series_tsv`] for data files). Both draw on one small canvas with a built-in 5×7
-//! bitmap font, so no font files are needed.
+//! [`write_confusion_class`]), line charts with error bars ([`write_chart`], with
+//! [`read_series_tsv`] for data files) and grouped bar charts of categorical data
+//! ([`write_bar_chart`], with [`read_bar_tsv`]). All draw on one small canvas with a built-in
+//! 5×7 bitmap font, so no font files are needed.
 
+mod bars;
 mod canvas;
 mod chart;
 mod heatmap;
 
+pub use bars::{parse_bar_tsv, read_bar_tsv, write_bar_chart, Bar, BarChart, BarSeries};
 pub use chart::{
     parse_series_tsv, read_series_tsv, write_chart, Chart, DataError, Point, Series, CHART_HEIGHT,
     CHART_WIDTH, SERIES_COLOURS,
