@@ -1,8 +1,9 @@
 //! Checkpoints: the complete [`TrainState`] after an epoch, beside the model being trained.
 //!
-//! For `-o M.safetensors` they are `M.ckpt.safetensors` (weights, Adam moments, best weights,
-//! normalisation, as f32 tensors) and `M.ckpt.json` (epoch, Adam step, early-stopping counters,
-//! history, and what the run was: recipe, seed, data fingerprint). Both are replaced atomically
+//! For `-o M.safetensors` they are `M.ckpt.safetensors` (weights, Adam moments, the weight
+//! average if any, best weights, normalisation, as f32 tensors) and `M.ckpt.json` (epoch, Adam
+//! step, early-stopping counters, history, and what the run was: recipe, seed, data
+//! fingerprint). Both are replaced atomically
 //! (written aside, then renamed); the tensors file carries the epoch too, so a crash between the
 //! two renames is detected instead of resuming from mismatched halves.
 //!
@@ -18,6 +19,7 @@ use mouthpiece_core::model::LstmWeights;
 use serde::{Deserialize, Serialize};
 
 use crate::adam::Adam;
+use crate::average::WeightAverage;
 use crate::dataset::NormStats;
 use crate::network::{Network, PARAMETER_NAMES};
 use crate::recipe::Recipe;
@@ -76,6 +78,12 @@ pub fn save(model: &Path, state: &TrainState, run: &RunIdentity) -> Result<()> {
             format!("adam.v.{name}"),
             Tensor::from_slice(&state.adam.v[i], shape, &Device::Cpu)?,
         );
+    }
+    if let Some(average) = &state.average {
+        for (i, name) in PARAMETER_NAMES.iter().enumerate() {
+            let values = Tensor::from_slice(&average.sums[i], params[i].shape(), &Device::Cpu)?;
+            tensors.insert(format!("average.{name}"), values);
+        }
     }
     if let Some(best) = &state.best {
         let best_net = Network::from_weights(&best.weights)?;
@@ -176,6 +184,16 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
         adam.m.push(flat(&format!("adam.m.{name}"))?);
         adam.v.push(flat(&format!("adam.v.{name}"))?);
     }
+    let average = match run.recipe.weight_average {
+        Some(decay) => {
+            let sums = PARAMETER_NAMES
+                .iter()
+                .map(|name| flat(&format!("average.{name}")))
+                .collect::<Result<_>>()?;
+            Some(WeightAverage { decay, sums })
+        }
+        None => None,
+    };
     let best = match (json.best_epoch, json.best_val_accuracy) {
         (Some(epoch), Some(val_accuracy)) => Some(Best {
             epoch,
@@ -187,6 +205,7 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
     Ok(TrainState {
         network,
         adam,
+        average,
         norm: NormStats {
             mean: flat("norm.mean")?,
             std: flat("norm.std")?,

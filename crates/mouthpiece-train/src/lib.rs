@@ -8,7 +8,8 @@
 //! corpus items ─► dataset (engine features + 24 fps track upsampled to 100 Hz, cached)
 //!   ─► copies (perturbed versions of each recording, mouthpiece-perturb; one per epoch)
 //!   ─► batch (padded, time-major, targets shifted by d) ─► network (LSTM → dropout → linear)
-//!   ─► trainer (Adam, validation, keep the best, early stopping, checkpoints) ─► export
+//!   ─► trainer (Adam, optional weight average, validation, keep the best, early stopping,
+//!      checkpoints) ─► export
 //! ```
 //!
 //! [`pipeline::run`] is the whole of `mouthpiece train`; the modules are usable on their own
@@ -37,6 +38,7 @@
 #![warn(missing_docs)]
 
 pub mod adam;
+pub mod average;
 pub mod batch;
 pub mod cache;
 pub mod checkpoint;

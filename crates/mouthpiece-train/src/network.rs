@@ -82,6 +82,20 @@ impl Network {
         })
     }
 
+    /// A network of the same shape with these parameter values (in [`Network::parameters`]
+    /// order; for the weight average).
+    pub fn with_values(&self, values: &[Vec<f32>]) -> Result<Self> {
+        let var = |v: &Var, value: &Vec<f32>| Var::from_slice(value, v.shape(), &Device::Cpu);
+        Ok(Network {
+            weight_ih: var(&self.weight_ih, &values[0])?,
+            weight_hh: var(&self.weight_hh, &values[1])?,
+            bias: var(&self.bias, &values[2])?,
+            output_weight: var(&self.output_weight, &values[3])?,
+            output_bias: var(&self.output_bias, &values[4])?,
+            ..*self
+        })
+    }
+
     /// The weights in the engine's layout.
     pub fn to_weights(&self) -> Result<LstmWeights> {
         let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();

@@ -35,6 +35,11 @@ pub struct Recipe {
     /// recordings as they are, the paper).
     #[serde(default)]
     pub augment: Option<AugmentSpec>,
+    /// Validate and export an exponential moving average of the weights with this decay per
+    /// update ([`crate::average`]) instead of the last weights (`None`: the last weights, the
+    /// paper).
+    #[serde(default)]
+    pub weight_average: Option<f64>,
 }
 
 fn constant_rate() -> f64 {
@@ -63,6 +68,7 @@ impl Recipe {
             chunk_steps: None,
             grad_clip: None,
             augment: None,
+            weight_average: None,
         }
     }
 
@@ -118,6 +124,12 @@ impl Recipe {
         }
         if self.grad_clip.is_some_and(|c| c.is_nan() || c <= 0.0) {
             return fail("grad_clip must be positive");
+        }
+        if self
+            .weight_average
+            .is_some_and(|d| d.is_nan() || d <= 0.0 || d >= 1.0)
+        {
+            return fail("weight_average must be in (0, 1)");
         }
         if self
             .augment

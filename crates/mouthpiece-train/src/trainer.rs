@@ -14,6 +14,7 @@ use mouthpiece_core::model::LstmWeights;
 use serde::{Deserialize, Serialize};
 
 use crate::adam::{clip_global_norm, Adam};
+use crate::average::WeightAverage;
 use crate::batch::{build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment};
 use crate::copies::choose_copies;
 use crate::dataset::{Dataset, NormStats};
@@ -64,6 +65,8 @@ pub struct TrainState {
     pub network: Network,
     /// The optimiser's moments and step count.
     pub adam: Adam,
+    /// The running average of the weights, when the recipe validates and exports it.
+    pub average: Option<WeightAverage>,
     /// The normalisation the datasets were normalised with (exported with the model).
     pub norm: NormStats,
     /// Epochs finished so far.
@@ -86,6 +89,9 @@ impl TrainState {
             .collect();
         TrainState {
             adam: Adam::new(recipe.learning_rate, &sizes),
+            average: recipe
+                .weight_average
+                .map(|decay| WeightAverage::new(decay, &sizes)),
             network,
             norm,
             epochs_done: 0,
@@ -97,14 +103,25 @@ impl TrainState {
 }
 
 impl TrainState {
-    /// Books a finished epoch: history, best weights, early-stopping count. Returns a copy of
-    /// the best epoch so far.
-    fn finish_epoch(&mut self, record: EpochRecord) -> Result<Best> {
+    /// The network validation judges and export writes: the weight average when there is one
+    /// (and an update has been taken), else the current weights.
+    pub fn judged_network(&self) -> Result<Network> {
+        match &self.average {
+            Some(avg) if self.adam.step > 0 => {
+                Ok(self.network.with_values(&avg.weights(self.adam.step))?)
+            }
+            _ => Ok(self.network.clone()),
+        }
+    }
+
+    /// Books a finished epoch whose judged network was `judged`: history, best weights,
+    /// early-stopping count. Returns a copy of the best epoch so far.
+    fn finish_epoch(&mut self, record: EpochRecord, judged: &Network) -> Result<Best> {
         if record.improved {
             self.best = Some(Best {
                 epoch: record.epoch,
                 val_accuracy: record.val_accuracy,
-                weights: self.network.to_weights()?,
+                weights: judged.to_weights()?,
             });
             self.bad_epochs = 0;
         } else {
@@ -183,7 +200,8 @@ pub fn train(
             train_epoch(state, train_set, &train_segs, schedule, observer)?;
         let train_seconds = started.elapsed().as_secs_f64();
         let started = Instant::now();
-        let (val_loss, val_accuracy) = evaluate(&state.network, val_set, &val_segs, recipe.shift)?;
+        let judged = state.judged_network()?;
+        let (val_loss, val_accuracy) = evaluate(&judged, val_set, &val_segs, recipe.shift)?;
         let improved = state
             .best
             .as_ref()
@@ -198,7 +216,7 @@ pub fn train(
             val_seconds: started.elapsed().as_secs_f64(),
             improved,
         };
-        let best = state.finish_epoch(record.clone())?;
+        let best = state.finish_epoch(record.clone(), &judged)?;
         checkpoint(state)?;
         observer.epoch_done(&record, &best);
     }
@@ -276,6 +294,9 @@ fn train_batch(
         .map(|v| v.as_tensor().flatten_all()?.to_vec1::<f32>())
         .collect::<candle_core::Result<_>>()?;
     state.adam.update(&mut values, &grad_vecs);
+    if let Some(average) = &mut state.average {
+        average.update(&values);
+    }
     for (var, value) in params.iter().zip(values) {
         var.set(&Tensor::from_vec(value, var.shape(), &Device::Cpu)?)?;
     }

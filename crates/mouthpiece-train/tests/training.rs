@@ -63,6 +63,7 @@ fn tiny_recipe() -> Recipe {
         chunk_steps: None,
         grad_clip: Some(5.0),
         augment: None,
+        weight_average: None,
     }
 }
 
@@ -155,10 +156,18 @@ fn tiny_training_is_deterministic_and_learns() {
 
 #[test]
 fn resume_continues_exactly() {
-    let recipe = tiny_recipe();
+    resume_matches_a_straight_run(tiny_recipe(), "plain");
+    let averaged = Recipe {
+        weight_average: Some(0.9),
+        ..tiny_recipe()
+    };
+    resume_matches_a_straight_run(averaged, "averaged");
+}
+
+fn resume_matches_a_straight_run(recipe: Recipe, name: &str) {
     let straight = run(&recipe, 3, 3);
 
-    let dir = std::env::temp_dir().join(format!("mp-resume-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("mp-resume-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let model = dir.join("m.safetensors");
     let (train_set, val_set) = (generated(12, 1), generated(4, 2));
@@ -204,6 +213,7 @@ fn resume_continues_exactly() {
         straight.network.to_weights().unwrap()
     );
     assert_eq!(resumed.adam, straight.adam);
+    assert_eq!(resumed.average, straight.average);
     assert_eq!(
         model_bytes(&resumed, &recipe),
         model_bytes(&straight, &recipe)
@@ -216,6 +226,33 @@ fn resume_continues_exactly() {
     let err = checkpoint::load(&model, &other).unwrap_err().to_string();
     assert!(err.contains("different seed"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_weight_average_is_what_validation_judges_and_export_keeps() {
+    let recipe = Recipe {
+        weight_average: Some(0.9),
+        max_epochs: 2,
+        ..tiny_recipe()
+    };
+    let state = run(&recipe, 5, 2);
+    let average = state
+        .average
+        .as_ref()
+        .expect("the recipe asks for an average");
+    let judged = state.judged_network().unwrap().to_weights().unwrap();
+    let last = state.network.to_weights().unwrap();
+    assert_ne!(judged, last, "the average is not the last weights");
+    let expected = average.weights(state.adam.step);
+    assert_eq!(judged.weight_hh, expected[1]);
+    // The best epoch's weights are the average as it was then.
+    let best = state.best.as_ref().unwrap();
+    if best.epoch == 2 {
+        assert_eq!(best.weights, judged);
+    }
+    assert!(state.history.iter().all(|r| r.val_accuracy > 0.0));
+    // Without the field, nothing is averaged.
+    assert!(run(&tiny_recipe(), 5, 1).average.is_none());
 }
 
 #[test]

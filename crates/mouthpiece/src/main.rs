@@ -35,7 +35,7 @@ enum Command {
     Train(commands::train::TrainArgs),
     /// Carry reference viseme tracks onto other recordings of the same sentence (DTW).
     Augment(commands::augment::AugmentArgs),
-    /// Draw a line chart (PNG) from a TSV of series, x, y and optional error bars.
+    /// Draw a line or bar chart (PNG) from a TSV of series, x, y and optional error bars.
     Plot(commands::plot::PlotArgs),
 }
 
