@@ -15,14 +15,12 @@ baseline=${BASELINE:-$(dirname "$out")/lookahead}
 table=$out/style.tsv
 [ -f "$table" ] || printf 'trained_on\tscored_against\tseed\tacc12\tmouth\ttransitions\n' > "$table"
 
-score() { # score STYLE SEED: both styles' figures of the model into the table, JSON kept
+score_both() { # score_both STYLE SEED: the model against both styles' references
   local style=$1 seed=$2 model=$out/$1-s$2.safetensors against
   for against in default smooth; do
-    $mp eval --model "$model" "$corpus/eval" --speakers TF2,SM2 --style "$against" --quiet \
-      --json > "$model.$against.json"
-    jq -r '.systems[0].overall | [.acc12, .acc_mouth_class, .transition_ratio] | @tsv' \
-      "$model.$against.json" | awk -v t="$style" -v a="$against" -v s="$seed" \
-      '{ printf "%s\t%s\t%s\t%.1f\t%.1f\t%.2f\n", t, a, s, 100 * $1, 100 * $2, $3 }' >> "$table"
+    score "$model" "$against" --style "$against"
+    printf '%s\t%s\t%s\t%s\n' "$style" "$against" "$seed" \
+      "$(score_line "$model.$against.json")" >> "$table"
   done
 }
 
@@ -37,18 +35,11 @@ for style in smooth default; do
         --augment none --epochs "$epochs" --seed "$seed" --style "$style" \
         --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
     fi
-    score "$style" "$seed"
+    score_both "$style" "$seed"
   done
 done
 
-awk -F'\t' 'NR > 1 {
-    k = $1 "\t" $2; n[k]++; a[k] += $4; m[k] += $5; t[k] += $6
-    if (!(k in lo) || $4 < lo[k]) lo[k] = $4; if (!(k in hi) || $4 > hi[k]) hi[k] = $4
-    if (!(k in mlo) || $5 < mlo[k]) mlo[k] = $5; if (!(k in mhi) || $5 > mhi[k]) mhi[k] = $5
-  } END {
-    print "trained_on\tscored_against\tseeds\tacc12\tacc12_min\tacc12_max\tmouth\tmouth_min\tmouth_max\ttransitions"
-    for (k in n) printf "%s\t%d\t%.1f\t%.1f\t%.1f\t%.1f\t%.1f\t%.1f\t%.2f\n", k, n[k], a[k] / n[k], lo[k], hi[k], m[k] / n[k], mlo[k], mhi[k], t[k] / n[k]
-  }' "$table" | sort > "$out/summary.tsv"
+spread "$table" 2 > "$out/summary.tsv"
 column -t -s$'\t' "$out/summary.tsv"
 
 # Fig. 5 from each model's own-style scoring: the confusion matrix's rows are the references'
@@ -77,9 +68,7 @@ for style in default smooth; do
     map(if type == "number" then (. * 100 | round / 100) else . end) | @tsv' "${jsons[@]}" \
     >> "$out/transitions.tsv"
 done
-if $mp plot --help 2>/dev/null | grep -q -- --bars; then
-  $mp plot "$out/usage.tsv" --bars -o "$out/usage.png" --force \
-    --title "Viseme usage by style (VCC2016 dev, eval sentences)" --y-label "% of frames"
-  $mp plot "$out/transitions.tsv" --bars -o "$out/transitions.png" --force \
-    --title "Viseme changes per second by style" --y-label "changes per second"
-fi
+$mp plot "$out/usage.tsv" --bars -o "$out/usage.png" --force \
+  --title "Viseme usage by style (VCC2016 dev, eval sentences)" --y-label "% of frames"
+$mp plot "$out/transitions.tsv" --bars -o "$out/transitions.png" --force \
+  --title "Viseme changes per second by style" --y-label "changes per second"
