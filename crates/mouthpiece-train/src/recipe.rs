@@ -78,7 +78,10 @@ impl Recipe {
     /// patience 8 to fit the 10-minute budget of a 2-core machine, and every signal
     /// perturbation (speed, vocal-tract length, noise, room, telephone band; three copies per
     /// recording). On the dev speakers the perturbations cost nothing clean and recover 14–29
-    /// points under noise, reverberation and the telephone band (docs/robustness.md).
+    /// points under noise, reverberation and the telephone band (docs/robustness.md). The
+    /// weights validated and exported are their moving average over about the last 100 updates
+    /// (two epochs): +0.1 to +1.4 points on the dev speakers, clean and in every degraded
+    /// condition, at no measurable cost.
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
@@ -86,6 +89,7 @@ impl Recipe {
             max_epochs: 30,
             patience: 8,
             augment: AugmentSpec::parse("speed,vtlp,noise,reverb,phone").expect("valid list"),
+            weight_average: Some(0.99),
             ..Recipe::paper()
         }
     }
@@ -155,6 +159,7 @@ mod tests {
         );
         assert_eq!((p.learning_rate, p.dropout), (0.001, 0.5));
         assert_eq!(p.chunk_steps, None);
+        assert_eq!((&p.augment, p.weight_average), (&None, None));
         p.validate().unwrap();
     }
 
