@@ -47,6 +47,26 @@ epoch\tseries\ty\tlow\thigh\tx\tnote
 3\tpaper\t0.62\t\t\t3\tone point, no bar
 ";
 
+/// The PNG is a chart of the standard size on white, with more than `min_pixels` pixels in
+/// each of the first three series colours and none in the others.
+fn assert_chart_of_three_series(png: &Path, min_pixels: usize) {
+    let (width, height, rgb) = decode(png);
+    assert_eq!(
+        (width as usize, height as usize),
+        (CHART_WIDTH, CHART_HEIGHT)
+    );
+    let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
+    assert_eq!(pixels[0], [255, 255, 255], "white background");
+    for (i, colour) in SERIES_COLOURS.iter().enumerate() {
+        let n = pixels.iter().filter(|p| **p == colour).count();
+        if i < 3 {
+            assert!(n > min_pixels, "series {i}: {n} pixels of {colour:?}");
+        } else {
+            assert_eq!(n, 0, "colour {i} is not used by three series");
+        }
+    }
+}
+
 #[test]
 fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -72,22 +92,8 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
         printed(&out)
     );
 
-    let (width, height, rgb) = decode(&out_png);
-    assert_eq!(
-        (width as usize, height as usize),
-        (CHART_WIDTH, CHART_HEIGHT)
-    );
-    let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
-    assert_eq!(pixels[0], [255, 255, 255], "white background");
-    for (i, colour) in SERIES_COLOURS.iter().enumerate() {
-        let n = pixels.iter().filter(|p| **p == colour).count();
-        if i < 3 {
-            // Two lines with error bars, and one point (plus each legend swatch).
-            assert!(n > 50, "series {i}: {n} pixels of {colour:?}");
-        } else {
-            assert_eq!(n, 0, "colour {i} is not used by three series");
-        }
-    }
+    // Two lines with error bars, and one point (plus each legend swatch).
+    assert_chart_of_three_series(&out_png, 50);
 
     let before = std::fs::read(&out_png).unwrap();
     let again = plot(&args);
@@ -198,22 +204,8 @@ fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
         printed(&out)
     );
 
-    let (width, height, rgb) = decode(&out_png);
-    assert_eq!(
-        (width as usize, height as usize),
-        (CHART_WIDTH, CHART_HEIGHT)
-    );
-    let pixels: Vec<&[u8]> = rgb.chunks_exact(3).collect();
-    assert_eq!(pixels[0], [255, 255, 255], "white background");
-    for (i, colour) in SERIES_COLOURS.iter().enumerate() {
-        let n = pixels.iter().filter(|p| **p == colour).count();
-        if i < 3 {
-            // Bars several pixels wide and tall, plus the legend swatch.
-            assert!(n > 1000, "series {i}: {n} pixels of {colour:?}");
-        } else {
-            assert_eq!(n, 0, "colour {i} is not used by three series");
-        }
-    }
+    // Bars several pixels wide and tall, plus the legend swatch.
+    assert_chart_of_three_series(&out_png, 1000);
     // Not the line chart of the same file (which refuses it: `x` is not a number there).
     let lines = plot(&[path(&data), "-o", path(&dir.path().join("lines.png"))]);
     assert_eq!(lines.status.code(), Some(1), "{}", printed(&lines));
