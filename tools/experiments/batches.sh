@@ -61,7 +61,7 @@ run() { # run CONDITION K SEED
   if [ "$condition" = refs ]; then files=$((27 * k)); else files=$(audio_in "$dir" | wc -l); fi
   run_epochs=$(( (12 * 972 + files - 1) / files ))
   ((run_epochs > max_epochs)) && run_epochs=$max_epochs
-  $mp train "${data[@]}" --val "$corpus/train" --val-speakers TF2,SM2 --augment none \
+  $mp train "${data[@]}" --val "$corpus/train" --val-speakers TF2,SM2 "${recipe[@]}" \
     --epochs "$run_epochs" --seed "$seed" --cache "$out/cache" -o "$model" --force --quiet \
     > "$model.log"
   score "$model" dev

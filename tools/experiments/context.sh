@@ -19,7 +19,7 @@ for seed in $seeds; do
     grep -q "^$((10 * chunk))	$seed	" "$runs" && continue
     model=$out/chunk$chunk-s$seed.safetensors
     $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
-      --augment none --epochs "$epochs" --seed "$seed" --set chunk_steps="$chunk" \
+      "${recipe[@]}" --epochs "$epochs" --seed "$seed" --set chunk_steps="$chunk" \
       --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
     score "$model" dev
     printf '%s\t%s\t%s\n' "$((10 * chunk))" "$seed" "$(score_line "$model.dev.json")" >> "$runs"

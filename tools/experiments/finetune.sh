@@ -42,7 +42,7 @@ run() { # run START MINUTES SEED
   ((epochs > max_epochs)) && epochs=$max_epochs
   [ "$start" = default ] && from=(--init "$init")
   $mp train "${files[@]}" "${from[@]}" --style smooth --val "$corpus/train" \
-    --val-speakers TF2,SM2 --augment none --epochs "$epochs" --seed "$seed" \
+    --val-speakers TF2,SM2 "${recipe[@]}" --epochs "$epochs" --seed "$seed" \
     --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
   score "$model" smooth --style smooth
   printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$start" "$minutes" "${#files[@]}" "$epochs" "$seed" \
@@ -66,11 +66,11 @@ target=$(awk -F'\t' '$1 == "smooth" && $2 == "smooth" { a += $5; n++ }
   END { if (n) printf "%.2f", a / n }' "$style_out/style.tsv" 2>/dev/null || true)
 awk -F'\t' -v target="$target" -v total="$total" 'NR == 1 {
     for (i = 1; i <= NF; i++) col[$i] = i; print "series\tx\ty\tlow\thigh"; next }
-  { name = $1 == "default" ? "fine-tuned from the default model" : "trained from scratch"
+  { name = $1 == "default" ? "fine-tuned" : "from scratch"
     print name "\t" $2 "\t" $col["mouth"] "\t" $col["mouth_min"] "\t" $col["mouth_max"] }
-  END { if (target != "") { print "from scratch on all " total " min\t0\t" target "\t\t"
-                            print "from scratch on all " total " min\t20\t" target "\t\t" } }' \
+  END { if (target != "") { print "scratch, all " total " min\t0\t" target "\t\t"
+                            print "scratch, all " total " min\t20\t" target "\t\t" } }' \
   "$out/summary.tsv" > "$out/plot.tsv"
 $mp plot "$out/plot.tsv" -o "$out/finetune.png" --force \
-  --title "Fine-tuning for the smooth style (VCC2016 dev, smooth references)" \
+  --title "Fine-tuning for the smooth style (VCC2016 dev)" \
   --x-label "minutes of smooth-style tracks" --y-label "mouth-class accuracy (%)"

@@ -17,7 +17,7 @@ run() { # run VARIANT D SEED [TRAIN FLAGS...]
   local model=$out/$variant-d$d-s$seed.safetensors
   if grep -q "^$variant	$d	[^	]*	$seed	" "$runs"; then return; fi
   $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
-    --augment none --epochs "$epochs" --seed "$seed" --set shift="$d" "$@" \
+    "${recipe[@]}" --epochs "$epochs" --seed "$seed" --set shift="$d" "$@" \
     --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
   local latency
   latency=$($mp info --model "$model" | awk '$1 == "latency:" { print $2 }')
@@ -37,8 +37,8 @@ column -t -s$'\t' "$out/summary.tsv"
 
 # The plot: one series per accuracy, x = latency, error bars min..max over seeds.
 awk -F'\t' 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; print "series\tx\ty\tlow\thigh"; next }
-  { p = ($1 == "past-only") ? ", past-only" : ""
-    print "mouth class" p "\t" $3 "\t" $col["mouth"] "\t" $col["mouth_min"] "\t" $col["mouth_max"]
+  { p = ($1 == "past-only") ? ", past-only" : ""; m = ($1 == "past-only") ? "mouth" : "mouth class"
+    print m p "\t" $3 "\t" $col["mouth"] "\t" $col["mouth_min"] "\t" $col["mouth_max"]
     print "12-set" p "\t" $3 "\t" $col["acc12"] "\t" $col["acc12_min"] "\t" $col["acc12_max"] }' \
   "$out/summary.tsv" > "$out/plot.tsv"
 $mp plot "$out/plot.tsv" -o "$out/lookahead.png" --force --title "Accuracy against latency (VCC2016 dev)" \

@@ -32,7 +32,7 @@ for style in smooth default; do
       cp "$baseline/centred-d6-s$seed.safetensors" "$model"
     else
       $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
-        --augment none --epochs "$epochs" --seed "$seed" --style "$style" \
+        "${recipe[@]}" --epochs "$epochs" --seed "$seed" --style "$style" \
         --cache "$out/cache" -o "$model" --force --quiet > "$model.log"
     fi
     score_both "$style" "$seed"
