@@ -74,22 +74,27 @@ impl Recipe {
 
     /// The recipe `mouthpiece train` uses unless told otherwise: the paper's network, features
     /// and latency (hidden 200, d = 6: 123 ms), Adam at 0.002 (the paper's 0.001 peaked lower
-    /// and later on VCC2016: 64.9% against 65.6% validation accuracy), at most 30 epochs with
-    /// patience 8 to fit the 10-minute budget of a 2-core machine, and every signal
-    /// perturbation (speed, vocal-tract length, noise, room, telephone band; three copies per
-    /// recording). On the dev speakers the perturbations cost nothing clean and recover 14–29
-    /// points under noise, reverberation and the telephone band (docs/robustness.md). The
-    /// weights validated and exported are their moving average over about the last 100 updates
-    /// (two epochs): +0.1 to +1.4 points on the dev speakers, clean and in every degraded
-    /// condition, at no measurable cost.
+    /// and later on VCC2016), at most 30 epochs with patience 8 to fit the 10-minute budget of a
+    /// 2-core machine, and every signal perturbation (speed, vocal-tract length, noise, room,
+    /// telephone band; three copies per recording): on the dev speakers they cost nothing clean
+    /// and recover 14–29 points under noise, reverberation and the telephone band.
+    ///
+    /// It trains on 200 ms pieces of the recordings (each from a zeroed LSTM state) rather than
+    /// whole sentences: 17 times as many Adam updates for the same arithmetic, and the best
+    /// validation accuracy in a third of the epochs (experiment 3 of docs/experiments.md). The
+    /// weights validated and exported are their moving average over about the last 1000
+    /// updates. Together: 65.9% / 73.0% on the dev speakers against 64.5% / 72.0% (whole
+    /// sentences, last weights), and as good or better in every degraded condition but the
+    /// room (docs/robustness.md).
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
             learning_rate: 0.002,
             max_epochs: 30,
             patience: 8,
+            chunk_steps: Some(20),
             augment: AugmentSpec::parse("speed,vtlp,noise,reverb,phone").expect("valid list"),
-            weight_average: Some(0.99),
+            weight_average: Some(0.999),
             ..Recipe::paper()
         }
     }
