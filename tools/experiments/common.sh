@@ -10,9 +10,10 @@ out=${OUT:-target/experiments/$1}
 seeds=${SEEDS:-"1 2 3"}
 epochs=${EPOCHS:-12}
 mkdir -p "$out"
-# The recipe of every experiment run: the `default` recipe's optimiser without signal
-# augmentation or weight averaging, as it was when docs/experiments.md's runs were made.
-recipe=(--augment none --set weight_average=null)
+# The recipe of every experiment run: the `default` recipe's optimiser on whole sentences,
+# without signal augmentation or weight averaging, as it was when docs/experiments.md's runs
+# were made (a later --set, e.g. context.sh's chunk_steps, overrides these).
+recipe=(--augment none --set weight_average=null --set chunk_steps=null)
 if [ -n "${MP:-}" ]; then
   mp=$MP
 else

@@ -35,8 +35,8 @@ awk -F'\t' -v whole="$whole" 'NR == 1 {
   { print "mouth class\t" $1 "\t" $col["mouth"] "\t" $col["mouth_min"] "\t" $col["mouth_max"]
     print "12-set\t" $1 "\t" $col["acc12"] "\t" $col["acc12_min"] "\t" $col["acc12_max"] }
   END { if (whole != "") { split(whole, w, "\t")
-    print "mouth class, whole sentences\t200\t" w[1] "\t\t"; print "mouth class, whole sentences\t1000\t" w[1] "\t\t"
-    print "12-set, whole sentences\t200\t" w[2] "\t\t"; print "12-set, whole sentences\t1000\t" w[2] "\t\t" } }' \
+    print "mouth, sentences\t200\t" w[1] "\t\t"; print "mouth, sentences\t1000\t" w[1] "\t\t"
+    print "12-set, sentences\t200\t" w[2] "\t\t"; print "12-set, sentences\t1000\t" w[2] "\t\t" } }' \
   "$out/summary.tsv" > "$out/plot.tsv"
 $mp plot "$out/plot.tsv" -o "$out/context.png" --force \
   --title "Accuracy against training context (VCC2016 dev)" \
