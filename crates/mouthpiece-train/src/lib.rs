@@ -32,8 +32,9 @@
 //! `--threads 2` is slower (17.5 s) whenever the second core is busy, as it is here, because
 //! gemm's threads then wait for each other at every small per-step product: the default is 1.
 //! Reproduce with `mouthpiece train … --epochs 1`, which prints the epoch time. The default
-//! recipe's whole run (30 epochs on the original or a perturbed copy of each recording, from an
-//! empty feature cache) took 8 min 24 s there, 96 s of it loading and perturbing.
+//! recipe's whole run (200 ms pieces of the original or a perturbed copy of each recording, 20
+//! epochs to early stopping, from an empty feature cache) took 6 min 13 s there, 100 s of it
+//! loading and perturbing.
 
 #![warn(missing_docs)]
 
