@@ -83,11 +83,11 @@ full=$(awk -F'\t' '$1 == "centred" && $2 == 6' "$baseline/lookahead.tsv" 2>/dev/
   awk -F'\t' '{ a += $6; n++ } END { if (n) printf "%.2f", a / n }')
 awk -F'\t' -v full="$full" 'NR == 1 {
     for (i = 1; i <= NF; i++) col[$i] = i; print "series\tx\ty\tlow\thigh"; next }
-  { name = $1 == "refs" ? "references alone" : $1 == "aug" ? "with DTW augmentation" : "own labels"
+  { name = $1 == "refs" ? "references alone" : $1 == "aug" ? "with DTW" : "own labels, 453"
     print name "\t" $2 "\t" $col["mouth"] "\t" $col["mouth_min"] "\t" $col["mouth_max"] }
-  END { if (full != "") { print "all 972 recordings, own labels\t1\t" full "\t\t"
-                          print "all 972 recordings, own labels\t6\t" full "\t\t" } }' \
+  END { if (full != "") { print "own labels, all 972\t1\t" full "\t\t"
+                          print "own labels, all 972\t6\t" full "\t\t" } }' \
   "$out/summary.tsv" > "$out/plot.tsv"
 $mp plot "$out/plot.tsv" -o "$out/batches.png" --force \
   --title "Mouth-class accuracy against labelled batches (VCC2016 dev)" \
-  --x-label "labelled batches (27 sentences each)" --y-label "mouth-class accuracy (%)"
+  --x-label "labelled batches" --y-label "mouth-class accuracy (%)"
