@@ -47,6 +47,44 @@ epoch\tseries\ty\tlow\thigh\tx\tnote
 3\tpaper\t0.62\t\t\t3\tone point, no bar
 ";
 
+/// Running `args` again leaves the existing `png` alone and says `--force`; with `--force` (and
+/// another title, argument `title_at`) it is replaced.
+fn assert_overwrites_only_with_force(args: &[&str], title_at: usize, png: &Path) {
+    let before = std::fs::read(png).unwrap();
+    let again = plot(args);
+    assert_eq!(again.status.code(), Some(1), "{}", printed(&again));
+    assert!(printed(&again).contains("--force"), "{}", printed(&again));
+    assert_eq!(std::fs::read(png).unwrap(), before);
+
+    let mut forced = args.to_vec();
+    forced[title_at] = "Another title";
+    forced.push("--force");
+    let replaced = plot(&forced);
+    assert!(replaced.status.success(), "{}", printed(&replaced));
+    assert_ne!(std::fs::read(png).unwrap(), before);
+}
+
+/// Each (file content, expected message after the file name) is refused with exit 1, no panic
+/// and no PNG written.
+fn assert_each_case_is_refused(dir: &Path, cases: &[(&str, &str)], flags: &[&str]) {
+    let out_png = dir.join("out.png");
+    for (i, (content, expected)) in cases.iter().enumerate() {
+        let data = dir.join(format!("bad{i}.tsv"));
+        std::fs::write(&data, content).unwrap();
+        let mut args = vec![path(&data), "-o", path(&out_png)];
+        args.extend_from_slice(flags);
+        let out = plot(&args);
+        assert_eq!(out.status.code(), Some(1), "{}", printed(&out));
+        let message = printed(&out);
+        assert!(
+            message.contains(&format!("{}{expected}", data.display())),
+            "{content:?}: {message}"
+        );
+        assert!(!message.contains("panicked"), "{message}");
+        assert!(!out_png.exists());
+    }
+}
+
 /// The PNG is a chart of the standard size on white, with more than `min_pixels` pixels in
 /// each of the first three series colours and none in the others.
 fn assert_chart_of_three_series(png: &Path, min_pixels: usize) {
@@ -95,18 +133,7 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
     // Two lines with error bars, and one point (plus each legend swatch).
     assert_chart_of_three_series(&out_png, 50);
 
-    let before = std::fs::read(&out_png).unwrap();
-    let again = plot(&args);
-    assert!(!again.status.success());
-    assert!(printed(&again).contains("--force"), "{}", printed(&again));
-    assert_eq!(std::fs::read(&out_png).unwrap(), before);
-
-    let mut forced = args.to_vec();
-    forced[4] = "Another title";
-    forced.push("--force");
-    let replaced = plot(&forced);
-    assert!(replaced.status.success(), "{}", printed(&replaced));
-    assert_ne!(std::fs::read(&out_png).unwrap(), before);
+    assert_overwrites_only_with_force(&args, 4, &out_png);
 }
 
 #[test]
@@ -132,19 +159,7 @@ fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
             ":2: `low` 0.6 is above `high` 0.4",
         ),
     ];
-    for (i, (content, expected)) in cases.iter().enumerate() {
-        let data = dir.path().join(format!("bad{i}.tsv"));
-        std::fs::write(&data, content).unwrap();
-        let out = plot(&[path(&data), "-o", path(&out_png)]);
-        assert_eq!(out.status.code(), Some(1), "{}", printed(&out));
-        let message = printed(&out);
-        assert!(
-            message.contains(&format!("{}{expected}", data.display())),
-            "{content:?}: {message}"
-        );
-        assert!(!message.contains("panicked"), "{message}");
-        assert!(!out_png.exists());
-    }
+    assert_each_case_is_refused(dir.path(), &cases, &[]);
 
     let missing = dir.path().join("missing.tsv");
     let out = plot(&[path(&missing), "-o", path(&out_png)]);
@@ -211,24 +226,12 @@ fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
     assert_eq!(lines.status.code(), Some(1), "{}", printed(&lines));
     assert!(printed(&lines).contains(":3: `x` is \"Neutral\": not a number"));
 
-    let before = std::fs::read(&out_png).unwrap();
-    let again = plot(&args);
-    assert_eq!(again.status.code(), Some(1), "{}", printed(&again));
-    assert!(printed(&again).contains("--force"), "{}", printed(&again));
-    assert_eq!(std::fs::read(&out_png).unwrap(), before);
-
-    let mut forced = args.to_vec();
-    forced[5] = "Another title";
-    forced.push("--force");
-    let replaced = plot(&forced);
-    assert!(replaced.status.success(), "{}", printed(&replaced));
-    assert_ne!(std::fs::read(&out_png).unwrap(), before);
+    assert_overwrites_only_with_force(&args, 5, &out_png);
 }
 
 #[test]
 fn bars_report_bad_data_with_file_and_line_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let out_png = dir.path().join("out.png");
     let cases = [
         (
             "series\tx\ty\na\tAh\t12\na\tEe\tlots\n",
@@ -248,17 +251,5 @@ fn bars_report_bad_data_with_file_and_line_and_write_nothing() {
         ),
         ("series\tx\ty\n", ": no data lines after the header"),
     ];
-    for (i, (content, expected)) in cases.iter().enumerate() {
-        let data = dir.path().join(format!("bad{i}.tsv"));
-        std::fs::write(&data, content).unwrap();
-        let out = plot(&[path(&data), "-o", path(&out_png), "--bars"]);
-        assert_eq!(out.status.code(), Some(1), "{}", printed(&out));
-        let message = printed(&out);
-        assert!(
-            message.contains(&format!("{}{expected}", data.display())),
-            "{content:?}: {message}"
-        );
-        assert!(!message.contains("panicked"), "{message}");
-        assert!(!out_png.exists());
-    }
+    assert_each_case_is_refused(dir.path(), &cases, &["--bars"]);
 }
