@@ -67,11 +67,7 @@ impl Bar {
 /// bars in a series than there are categories, with a value that is not finite (or beyond
 /// ±1e300), or with an error bar whose `low` is above its `high`, is refused.
 pub fn write_bar_chart(path: &Path, chart: &BarChart) -> Result<(), PlotError> {
-    let canvas = render(chart).map_err(|message| PlotError::Invalid {
-        path: path.display().to_string(),
-        message,
-    })?;
-    canvas.write_png(path)
+    super::write_rendered(path, render(chart))
 }
 
 /// Reads a bar chart's categories and series from a TSV file; see [`parse_bar_tsv`].

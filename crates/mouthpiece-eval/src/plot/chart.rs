@@ -79,11 +79,7 @@ impl Point {
 /// an error bar whose `low` is above its `high`, is refused. One point, or all points at the
 /// same height, gets a range around the value.
 pub fn write_chart(path: &Path, chart: &Chart) -> Result<(), PlotError> {
-    let canvas = render(chart).map_err(|message| PlotError::Invalid {
-        path: path.display().to_string(),
-        message,
-    })?;
-    canvas.write_png(path)
+    super::write_rendered(path, render(chart))
 }
 
 const MARGIN: usize = 16;

@@ -46,3 +46,15 @@ pub enum PlotError {
         message: String,
     },
 }
+
+/// Writes a rendered plot to `path`, or says, naming the file, why its data cannot be drawn.
+fn write_rendered(
+    path: &std::path::Path,
+    rendered: Result<canvas::Canvas, String>,
+) -> Result<(), PlotError> {
+    let canvas = rendered.map_err(|message| PlotError::Invalid {
+        path: path.display().to_string(),
+        message,
+    })?;
+    canvas.write_png(path)
+}
