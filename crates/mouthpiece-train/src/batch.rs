@@ -77,13 +77,16 @@ pub struct Batch {
     pub size: usize,
 }
 
-/// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`.
+/// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`. With
+/// `label_smoothing` ε > 0 each scored row's loss weights put 1 − ε on its target and spread ε
+/// evenly over all classes.
 pub fn build_batch(
     data: &Dataset,
     segs: &[Segment],
     members: &[usize],
     shift: usize,
     classes: usize,
+    label_smoothing: f32,
 ) -> Result<Batch> {
     assert!(
         shift <= TAIL_FRAMES,
@@ -112,9 +115,12 @@ pub fn build_batch(
     let scored = targets.iter().filter(|&&t| t >= 0).count();
     let mut weights = vec![0.0f32; steps * b * classes];
     let w = 1.0 / scored.max(1) as f32;
+    let spread = w * label_smoothing / classes as f32;
     for (row, &t) in targets.iter().enumerate() {
         if t >= 0 {
-            weights[row * classes + t as usize] = w;
+            let row = &mut weights[row * classes..(row + 1) * classes];
+            row.fill(spread);
+            row[t as usize] += w * (1.0 - label_smoothing);
         }
     }
     Ok(Batch {
@@ -173,7 +179,7 @@ mod tests {
     fn targets_are_shifted_by_d_and_padding_is_unscored() {
         let d = data();
         let segs = segments(&d, None);
-        let batch = build_batch(&d, &segs, &[0, 1], 2, 12).unwrap();
+        let batch = build_batch(&d, &segs, &[0, 1], 2, 12, 0.0).unwrap();
         assert_eq!((batch.steps, batch.size, batch.scored), (7, 2, 8));
         let x = batch.inputs.to_vec3::<f32>().unwrap();
         // Step 6 of utterance 0 reads its feature frame 6 (a tail frame); bias column is 1.
@@ -190,6 +196,25 @@ mod tests {
             .to_scalar::<f32>()
             .unwrap();
         assert!((w - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn smoothed_targets_spread_epsilon_over_every_class() {
+        let d = data();
+        let segs = segments(&d, None);
+        let batch = build_batch(&d, &segs, &[0, 1], 2, 12, 0.24).unwrap();
+        let w = batch.loss_weights.to_vec2::<f32>().unwrap();
+        let n = batch.scored as f32;
+        for (row, &t) in w.iter().zip(&batch.targets) {
+            if t < 0 {
+                assert!(row.iter().all(|&x| x == 0.0));
+                continue;
+            }
+            for (c, &x) in row.iter().enumerate() {
+                let want = if c == t as usize { 0.76 + 0.02 } else { 0.02 };
+                assert!((x * n - want).abs() < 1e-6, "class {c}: {}", x * n);
+            }
+        }
     }
 
     #[test]

@@ -234,6 +234,29 @@ pub fn weighted_cross_entropy(logits: &Tensor, weights: &Tensor) -> Result<Tenso
     (log_probs * weights)?.sum_all()?.neg()
 }
 
+/// The same cross-entropy on the six mouth classes, whose probabilities are the sums of their
+/// visemes' (what the engine's [decision](mouthpiece_core::decision) compares first); the
+/// targets are `weights` summed the same way.
+pub fn mouth_class_cross_entropy(logits: &Tensor, weights: &Tensor) -> Result<Tensor> {
+    let membership = mouth_class_membership(logits.dim(D::Minus1)?)?;
+    // Not softmax_last_dim: candle's fused softmax has no backward pass.
+    let probs = candle_nn::ops::log_softmax(logits, D::Minus1)?.exp()?;
+    // The floor keeps the log finite for a class the network rules out entirely.
+    let log_class = probs.matmul(&membership)?.affine(1.0, 1e-7)?.log()?;
+    (log_class * weights.matmul(&membership)?)?.sum_all()?.neg()
+}
+
+/// `[classes, 6]`: 1 where viseme c belongs to mouth class k.
+fn mouth_class_membership(classes: usize) -> Result<Tensor> {
+    use mouthpiece_core::viseme::{MouthClass, Viseme};
+    let k = MouthClass::ALL.len();
+    let mut m = vec![0.0f32; classes * k];
+    for (c, v) in Viseme::ALL.iter().enumerate().take(classes) {
+        m[c * k + v.mouth_class() as usize] = 1.0;
+    }
+    Tensor::from_vec(m, (classes, k), &Device::Cpu)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -295,5 +318,33 @@ mod tests {
         }
         let untracked = net.forward(&x, Some(&mask), false).unwrap();
         assert_eq!(flat(&untracked), flat(&fused));
+    }
+
+    #[test]
+    fn mouth_class_loss_scores_the_summed_class_probability() {
+        use mouthpiece_core::viseme::Viseme;
+        // Row 0: all mass on D and S (both teeth), target Ee (teeth): the class is certain.
+        // Row 1: uniform over the 12 visemes, target M: closed holds 1/12.
+        let mut logits = vec![-30.0f32; 24];
+        logits[Viseme::D.index()] = 0.0;
+        logits[Viseme::S.index()] = 0.0;
+        logits[12..].fill(0.0);
+        let mut weights = vec![0.0f32; 24];
+        weights[Viseme::Ee.index()] = 0.5;
+        weights[12 + Viseme::M.index()] = 0.5;
+        let t = |v: Vec<f32>| Tensor::from_vec(v, (2, 12), &Device::Cpu).unwrap();
+        let logits = Var::from_tensor(&t(logits)).unwrap();
+        let loss = mouth_class_cross_entropy(logits.as_tensor(), &t(weights)).unwrap();
+        let want = 0.5 * (12.0f32).ln();
+        let got = loss.to_scalar::<f32>().unwrap();
+        assert!((got - want).abs() < 1e-4, "{got} vs {want}");
+        // The gradient reaches the logits: raising M's lowers the loss of row 1.
+        let grads = loss.backward().unwrap();
+        let g = grads
+            .get(logits.as_tensor())
+            .unwrap()
+            .to_vec2::<f32>()
+            .unwrap();
+        assert!(g[1][Viseme::M.index()] < -0.1, "{:?}", g[1]);
     }
 }

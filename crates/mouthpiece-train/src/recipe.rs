@@ -40,6 +40,14 @@ pub struct Recipe {
     /// paper).
     #[serde(default)]
     pub weight_average: Option<f64>,
+    /// Share ε of each training target spread evenly over all classes (0: one-hot targets, the
+    /// paper). Validation loss is always measured against one-hot targets.
+    #[serde(default)]
+    pub label_smoothing: f32,
+    /// Weight of a second cross-entropy on the mouth classes (each the sum of its visemes'
+    /// probabilities) added to the training loss (0: the visemes' alone, the paper).
+    #[serde(default)]
+    pub mouth_class_loss: f32,
 }
 
 fn constant_rate() -> f64 {
@@ -69,6 +77,8 @@ impl Recipe {
             grad_clip: None,
             augment: None,
             weight_average: None,
+            label_smoothing: 0.0,
+            mouth_class_loss: 0.0,
         }
     }
 
@@ -139,6 +149,12 @@ impl Recipe {
             .is_some_and(|d| d.is_nan() || d <= 0.0 || d >= 1.0)
         {
             return fail("weight_average must be in (0, 1)");
+        }
+        if !(0.0..1.0).contains(&self.label_smoothing) {
+            return fail("label_smoothing must be in [0, 1)");
+        }
+        if !(self.mouth_class_loss >= 0.0 && self.mouth_class_loss.is_finite()) {
+            return fail("mouth_class_loss must be 0 or more");
         }
         if self
             .augment

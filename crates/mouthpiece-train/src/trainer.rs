@@ -18,7 +18,7 @@ use crate::average::WeightAverage;
 use crate::batch::{build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment};
 use crate::copies::choose_copies;
 use crate::dataset::{Dataset, NormStats};
-use crate::network::{weighted_cross_entropy, Network};
+use crate::network::{mouth_class_cross_entropy, weighted_cross_entropy, Network};
 use crate::recipe::Recipe;
 use crate::rng::Rng;
 
@@ -249,7 +249,14 @@ fn train_epoch(
     let classes = state.network.classes();
     let (mut loss_sum, mut correct, mut scored) = (0.0, 0usize, 0usize);
     for members in &plan {
-        let batch = build_batch(data, segs, members, recipe.shift, classes)?;
+        let batch = build_batch(
+            data,
+            segs,
+            members,
+            recipe.shift,
+            classes,
+            recipe.label_smoothing,
+        )?;
         let (loss, right) = train_batch(state, &batch, recipe, &mut dropout_rng)?;
         loss_sum += loss * batch.scored as f64;
         correct += right;
@@ -275,7 +282,11 @@ fn train_batch(
         rng,
     )?;
     let logits = net.forward(&batch.inputs, mask.as_ref(), true)?;
-    let loss = weighted_cross_entropy(&logits, &batch.loss_weights)?;
+    let mut loss = weighted_cross_entropy(&logits, &batch.loss_weights)?;
+    if recipe.mouth_class_loss > 0.0 {
+        let class_loss = mouth_class_cross_entropy(&logits, &batch.loss_weights)?;
+        loss = (loss + (class_loss * f64::from(recipe.mouth_class_loss))?)?;
+    }
     let grads = loss.backward()?;
     let params = net.parameters();
     let mut grad_vecs = Vec::with_capacity(params.len());
@@ -326,7 +337,7 @@ pub fn evaluate(
 ) -> Result<(f64, f64)> {
     let (mut loss_sum, mut correct, mut scored) = (0.0, 0usize, 0usize);
     for members in plan_eval(segs, EVAL_BATCH) {
-        let batch = build_batch(data, segs, &members, shift, net.classes())?;
+        let batch = build_batch(data, segs, &members, shift, net.classes(), 0.0)?;
         let logits = net.forward(&batch.inputs, None, false)?;
         let loss = weighted_cross_entropy(&logits, &batch.loss_weights)?.to_scalar::<f32>()?;
         loss_sum += f64::from(loss) * batch.scored as f64;

@@ -64,6 +64,8 @@ fn tiny_recipe() -> Recipe {
         grad_clip: Some(5.0),
         augment: None,
         weight_average: None,
+        label_smoothing: 0.0,
+        mouth_class_loss: 0.0,
     }
 }
 
@@ -297,7 +299,7 @@ fn gradients_match_finite_differences() {
     };
     let data = generated(2, 9);
     let segs: Vec<_> = segments(&data, Some(12)).into_iter().take(2).collect();
-    let batch = build_batch(&data, &segs, &[0, 1], recipe.shift, NUM_VISEMES).unwrap();
+    let batch = build_batch(&data, &segs, &[0, 1], recipe.shift, NUM_VISEMES, 0.0).unwrap();
     let weights = Network::init(F, 3, NUM_VISEMES, &mut Rng::new(4))
         .unwrap()
         .to_weights()
