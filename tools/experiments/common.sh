@@ -10,10 +10,11 @@ out=${OUT:-target/experiments/$1}
 seeds=${SEEDS:-"1 2 3"}
 epochs=${EPOCHS:-12}
 mkdir -p "$out"
-# The recipe of every experiment run: the `default` recipe's optimiser on whole sentences,
-# without signal augmentation or weight averaging, as it was when docs/experiments.md's runs
-# were made (a later --set, e.g. context.sh's chunk_steps, overrides these).
-recipe=(--augment none --set weight_average=null --set chunk_steps=null)
+# The recipe of every experiment run: the `default` recipe's optimiser on whole sentences with
+# 200 hidden units, without signal augmentation or weight averaging, as it was when
+# docs/experiments.md's runs were made (a later --set, e.g. context.sh's chunk_steps, overrides
+# these).
+recipe=(--augment none --set weight_average=null --set chunk_steps=null --set hidden=200)
 if [ -n "${MP:-}" ]; then
   mp=$MP
 else

@@ -82,23 +82,24 @@ impl Recipe {
         }
     }
 
-    /// The recipe `mouthpiece train` uses unless told otherwise: the paper's network, features
-    /// and latency (hidden 200, d = 6: 123 ms), Adam at 0.002 (the paper's 0.001 peaked lower
-    /// and later on VCC2016), at most 30 epochs with patience 8 to fit the 10-minute budget of a
-    /// 2-core machine, and every signal perturbation (speed, vocal-tract length, noise, room,
-    /// telephone band; three copies per recording): on the dev speakers they cost nothing clean
-    /// and recover 14–29 points under noise, reverberation and the telephone band.
+    /// The recipe `mouthpiece train` uses unless told otherwise: the paper's features, network
+    /// shape and latency (one LSTM layer, d = 6: 123 ms) with 256 hidden units instead of 200,
+    /// Adam at 0.002 (the paper's 0.001 peaked lower and later on VCC2016), at most 30 epochs
+    /// with patience 8 to fit the 10-minute budget of a 2-core machine, and every signal
+    /// perturbation (speed, vocal-tract length, noise, room, telephone band; three copies per
+    /// recording): on the dev speakers they cost nothing clean and recover 14–29 points under
+    /// noise, reverberation and the telephone band.
     ///
     /// It trains on 200 ms pieces of the recordings (each from a zeroed LSTM state) rather than
     /// whole sentences: 17 times as many Adam updates for the same arithmetic, and the best
     /// validation accuracy in a third of the epochs (experiment 3 of docs/experiments.md). The
     /// weights validated and exported are their moving average over about the last 1000
-    /// updates. Together: 65.9% / 73.0% on the dev speakers against 64.5% / 72.0% (whole
-    /// sentences, last weights), and as good or better in every degraded condition but the
-    /// room (docs/robustness.md).
+    /// updates. The wider layer adds about 0.7 points on both scores over 200 units (mean of
+    /// three seeds, docs/robustness.md); wider still (320) gained nothing more.
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
+            hidden: 256,
             learning_rate: 0.002,
             max_epochs: 30,
             patience: 8,
@@ -182,6 +183,13 @@ mod tests {
         assert_eq!(p.chunk_steps, None);
         assert_eq!((&p.augment, p.weight_average), (&None, None));
         p.validate().unwrap();
+    }
+
+    #[test]
+    fn default_recipe_keeps_the_papers_latency_with_a_wider_layer() {
+        let d = Recipe::default_recipe();
+        assert_eq!((d.hidden, d.shift), (256, Recipe::paper().shift));
+        assert_eq!((d.label_smoothing, d.mouth_class_loss), (0.0, 0.0));
     }
 
     #[test]
