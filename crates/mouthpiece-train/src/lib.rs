@@ -32,9 +32,10 @@
 //! `--threads 2` is slower (17.5 s) whenever the second core is busy, as it is here, because
 //! gemm's threads then wait for each other at every small per-step product: the default is 1.
 //! Reproduce with `mouthpiece train … --epochs 1`, which prints the epoch time. The default
-//! recipe's whole run (200 ms pieces of the original or a perturbed copy of each recording, 20
-//! epochs to early stopping, from an empty feature cache) took 6 min 13 s there, 100 s of it
-//! loading and perturbing.
+//! recipe's whole run (256 hidden units, 200 ms pieces of the original or a perturbed copy of
+//! each recording, 17 epochs to early stopping, from an empty feature cache) took 9 min 08 s
+//! alone on the machine, 82 s of it loading and perturbing, and 9 min 37 s beside another
+//! training; with 200 units it took 6 min 13 s beside another training.
 
 #![warn(missing_docs)]
 
