@@ -2,8 +2,9 @@
 //! `mouthpiece-core` (the engine) and `mouthpiece-io` (files).
 
 mod commands;
-mod model_source;
 mod progress;
+
+use mouthpiece::model_source;
 
 use std::process::ExitCode;
 
@@ -37,6 +38,8 @@ enum Command {
     Augment(commands::augment::AugmentArgs),
     /// Draw a line or bar chart (PNG) from a TSV of series, x, y and optional error bars.
     Plot(commands::plot::PlotArgs),
+    /// Answer Rhubarb Lip Sync 1.14's command line, as the `rhubarb` executable does.
+    Rhubarb(commands::rhubarb::RhubarbArgs),
 }
 
 /// Exit codes: 0 success, 1 some input failed (the others were processed), 2 usage error.
@@ -52,6 +55,7 @@ fn main() -> ExitCode {
         Command::Train(args) => commands::train::run(args),
         Command::Augment(args) => commands::augment::run(args),
         Command::Plot(args) => commands::plot::run(args),
+        Command::Rhubarb(args) => commands::rhubarb::run(args),
     };
     match result {
         Ok(code) => code,

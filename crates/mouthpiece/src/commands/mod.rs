@@ -4,6 +4,7 @@ pub mod eval;
 pub mod info;
 pub mod live;
 pub mod plot;
+pub mod rhubarb;
 pub mod sync;
 pub mod train;
 pub mod view;

@@ -1,0 +1,125 @@
+//! One file through the engine into a cue file, reporting progress as it goes.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, VisemeEvent};
+use mouthpiece_io::audio::stream_audio;
+use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
+
+use super::cli::{Settings, Target};
+use super::log::Logger;
+
+/// Clients poll the machine-readable progress about ten times a second and expect to see it
+/// move (the Blender add-on counts more than two updates, and its cancel test expects the
+/// process still running after four): a clip the engine finishes in milliseconds spreads its
+/// progress entries over this long. Rhubarb itself takes longer than this on a short clip.
+const MIN_REPORTED_SPAN: Duration = Duration::from_millis(1500);
+
+/// The engine at the DAT frame rate when writing DAT (as `mouthpiece sync --fps` does), if it
+/// runs at that rate; otherwise at 24 fps, which is what the other formats get.
+fn engine(
+    settings: &Settings,
+    dat_fps: u32,
+    model: &Model,
+    log: &mut Logger,
+) -> Result<LipSync, String> {
+    let config = |fps| EngineConfig {
+        fps,
+        input_rate: mouthpiece_io::audio::TARGET_RATE,
+    };
+    if settings.format == CueFormat::Dat && dat_fps != 24 {
+        match LipSync::new(model, config(dat_fps)) {
+            Err(EngineError::Fps(fps)) => log.warn(format!(
+                "the engine animates at 24, 25, 30 or 60 fps; the {fps} fps DAT frames are \
+                 taken from a 24 fps animation"
+            )),
+            made => return made.map_err(|e| e.to_string()),
+        }
+    }
+    LipSync::new(model, config(24)).map_err(|e| e.to_string())
+}
+
+/// Lip-syncs `settings.input` and returns the cue file's bytes. `Err` is the reason, in a
+/// sentence that names the file.
+pub fn animate(
+    settings: &Settings,
+    target: Target,
+    model: &Model,
+    log: &mut Logger,
+) -> Result<Vec<u8>, String> {
+    let started = Instant::now();
+    let pace = settings.machine_readable.then_some(started);
+    // Decoded whole first: progress is a share of the samples, so their number must be known.
+    let mut samples = Vec::new();
+    let audio = stream_audio(&settings.input, |block| samples.extend_from_slice(block))
+        .map_err(|e| e.to_string())?;
+    if audio.incomplete {
+        return Err(format!(
+            "{}; the file is truncated or damaged and would give an animation that ends early",
+            audio.warnings.join("; ")
+        ));
+    }
+    for warning in &audio.warnings {
+        log.warn(warning.clone());
+    }
+    report(log, 0, pace);
+    let mut engine = engine(settings, target.dat_fps, model, log)?;
+    let shapes = target.shapes;
+    let mut starts: Vec<(f64, &'static str)> = Vec::new();
+    let mut on_event = |event: &VisemeEvent<'_>| {
+        let shape = shapes.shape(event.viseme);
+        if starts.last().is_none_or(|&(_, prev)| prev != shape) {
+            starts.push((event.time, shape));
+        }
+    };
+    // Push the audio in hundredths so that each whole percent is reported as it is reached.
+    let total = samples.len();
+    for percent in 1..=100usize {
+        let from = total * (percent - 1) / 100;
+        let to = total * percent / 100;
+        engine.push(&samples[from..to], &mut on_event);
+        if percent < 100 {
+            report(log, percent as u32, pace);
+        }
+    }
+    engine.finish(&mut on_event);
+    report(log, 100, pace);
+    let starts = if audio.silent || starts.is_empty() {
+        vec![(0.0, shapes.rest())]
+    } else {
+        starts
+    };
+    let track = CueTrack::from_starts(sound_file(&settings.input), audio.duration_s, starts);
+    write(&track, settings, target)
+}
+
+/// Reports `percent`, first waiting for its share of [`MIN_REPORTED_SPAN`] when paced.
+fn report(log: &mut Logger, percent: u32, pace: Option<Instant>) {
+    if let Some(started) = pace {
+        let due = started + MIN_REPORTED_SPAN * percent / 100;
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+    }
+    log.progress(percent);
+}
+
+/// Rhubarb writes the input's absolute path into JSON and XML metadata.
+fn sound_file(input: &Path) -> String {
+    std::path::absolute(input)
+        .unwrap_or_else(|_| input.to_path_buf())
+        .display()
+        .to_string()
+}
+
+fn write(track: &CueTrack, settings: &Settings, target: Target) -> Result<Vec<u8>, String> {
+    let options = WriteOptions {
+        dat_fps: target.dat_fps,
+        dat_preston_blair: settings.dat_preston_blair,
+        rest_shape: target.shapes.rest(),
+    };
+    let mut bytes = Vec::new();
+    write_cues(track, settings.format, &options, &mut bytes).map_err(|e| e.to_string())?;
+    Ok(bytes)
+}

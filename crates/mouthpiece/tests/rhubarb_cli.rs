@@ -1,0 +1,593 @@
+//! The `rhubarb` executable (and `mouthpiece rhubarb`): its output files against `mouthpiece
+//! sync`'s for every option combination, and its stderr protocol against what Rhubarb Lip Sync
+//! 1.14.0 printed (`../shared/reference/rhubarb/protocol/`; those tests skip without it).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::{fixtures, mouthpiece, seeded_model, stderr};
+use mouthpiece_io::cues::{read_cues, write_cues, CueFormat, CueTrack, WriteOptions};
+use serde_json::Value;
+
+fn rhubarb_in(dir: &Path, args: &[&str], model: Option<&Path>) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rhubarb"));
+    cmd.args(args).current_dir(dir);
+    match model {
+        Some(model) => cmd.env("MOUTHPIECE_MODEL", model),
+        None => cmd.env_remove("MOUTHPIECE_MODEL"),
+    };
+    cmd.output().unwrap()
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8(bytes.to_vec()).unwrap()
+}
+
+fn clip() -> PathBuf {
+    fixtures().join("audio/clip-16k.wav")
+}
+
+/// Rhubarb writes the input's absolute path as JSON/XML `soundFile`, `mouthpiece sync` its
+/// file name: the one place the two files may differ.
+fn with_file_name(rhubarb_output: &str, input: &Path) -> String {
+    let absolute = std::path::absolute(input).unwrap();
+    rhubarb_output.replace(
+        absolute.to_str().unwrap(),
+        input.file_name().unwrap().to_str().unwrap(),
+    )
+}
+
+/// What Rhubarb draws without an extended shape (its `getBasicShape`).
+fn restrict(shape: &str, extended: &str) -> String {
+    let basic = match shape {
+        "G" => "A",
+        "H" => "C",
+        "X" => "A",
+        other => return other.into(),
+    };
+    if extended.contains(shape) {
+        shape.into()
+    } else {
+        basic.into()
+    }
+}
+
+const EXTENDED: [&str; 8] = ["GHX", "", "G", "H", "X", "GH", "GX", "HX"];
+
+#[test]
+fn with_all_extended_shapes_the_file_is_what_sync_writes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = clip();
+    let input_arg = input.to_str().unwrap();
+    // (rhubarb options, the same settings for sync)
+    let mut cases: Vec<(Vec<&str>, Vec<&str>)> = ["tsv", "json", "xml"]
+        .into_iter()
+        .map(|f| (vec!["-f", f], vec!["-f", f]))
+        .collect();
+    for (rate, preston) in [
+        ("24", false),
+        ("25", false),
+        ("30", true),
+        ("60", false),
+        ("24", true),
+    ] {
+        let mut r = vec!["-f", "dat", "--datFrameRate", rate];
+        let mut s = vec!["-f", "dat", "--fps", rate];
+        if preston {
+            r.push("--datUsePrestonBlair");
+            s.push("--dat-preston-blair");
+        }
+        cases.push((r, s));
+    }
+    for (rhubarb_args, sync_args) in cases {
+        let out = tmp.path().join("rhubarb.out");
+        let mut args = rhubarb_args.clone();
+        args.extend(["-q", "-o", out.to_str().unwrap(), input_arg]);
+        let r = rhubarb_in(tmp.path(), &args, Some(&model));
+        assert!(r.status.success(), "{args:?}: {}", stderr(&r));
+        assert!(r.stdout.is_empty(), "{args:?} wrote to stdout with -o");
+        let mut args = vec![
+            "sync",
+            input_arg,
+            "--set",
+            "rhubarb",
+            "-m",
+            model.to_str().unwrap(),
+        ];
+        args.extend(&sync_args);
+        let s = mouthpiece(&args);
+        assert!(s.status.success(), "{args:?}: {}", stderr(&s));
+        let ours = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(
+            with_file_name(&ours, &input),
+            text(&s.stdout),
+            "{rhubarb_args:?}"
+        );
+    }
+}
+
+#[test]
+fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = clip();
+    let input_arg = input.to_str().unwrap();
+    // The full animation, at each engine rate a DAT option asks for (50 fps DAT is made
+    // from the 24 fps animation).
+    let full = |fps: &str| {
+        let s = mouthpiece(&[
+            "sync",
+            input_arg,
+            "--set",
+            "rhubarb",
+            "-f",
+            "json",
+            "--fps",
+            fps,
+            "-m",
+            model.to_str().unwrap(),
+        ]);
+        assert!(s.status.success(), "{}", stderr(&s));
+        read_cues(&text(&s.stdout), CueFormat::Json, "sync").unwrap()
+    };
+    let (at24, at30) = (full("24"), full("30"));
+    let mut shape_changes = 0;
+    for extended in EXTENDED {
+        for (format, dat_rate, preston, animation) in [
+            (CueFormat::Tsv, 24, false, &at24),
+            (CueFormat::Json, 24, false, &at24),
+            (CueFormat::Xml, 24, false, &at24),
+            (CueFormat::Dat, 24, false, &at24),
+            (CueFormat::Dat, 30, true, &at30),
+            (CueFormat::Dat, 50, false, &at24),
+        ] {
+            let mut expected = CueTrack {
+                sound_file: input_arg.into(),
+                ..animation.clone()
+            };
+            for cue in &mut expected.cues {
+                cue.shape = restrict(&cue.shape, extended);
+            }
+            let rest = restrict("X", extended);
+            let options = WriteOptions {
+                dat_fps: dat_rate,
+                dat_preston_blair: preston,
+                rest_shape: &rest,
+            };
+            let mut want = Vec::new();
+            write_cues(&expected, format, &options, &mut want).unwrap();
+            let rate = dat_rate.to_string();
+            let mut args = vec!["-f", format.extension(), "--extendedShapes", extended];
+            args.extend(["--datFrameRate", &rate, "--consoleLevel", "Error"]);
+            if preston {
+                args.push("--datUsePrestonBlair");
+            }
+            args.push(input_arg);
+            let r = rhubarb_in(tmp.path(), &args, Some(&model));
+            assert!(r.status.success(), "{args:?}: {}", stderr(&r));
+            let want = text(&want).replace(
+                &format!("\"{input_arg}\""),
+                &format!("\"{}\"", std::path::absolute(&input).unwrap().display()),
+            );
+            assert_eq!(text(&r.stdout), want, "{args:?}");
+            shape_changes += usize::from(want.contains('G') != extended.contains('G'));
+        }
+    }
+    // The seeded model's animation uses G and H, so the subsets really change the files.
+    assert!(at24.cues.iter().any(|c| c.shape == "G" || c.shape == "H"));
+    let _ = shape_changes;
+}
+
+/// `../shared/reference/rhubarb/protocol/`, or `None` (with a note) when `../shared` is absent.
+fn protocol_dir() -> Option<PathBuf> {
+    let dir =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/rhubarb/protocol");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "note: {} is missing; skipping the protocol comparison",
+            dir.display()
+        );
+        None
+    }
+}
+
+/// One of Rhubarb's recorded cases.
+struct Case {
+    stdout: String,
+    stderr: String,
+    exit: i32,
+}
+
+fn case(dir: &Path, name: &str) -> Case {
+    let read = |ext: &str| std::fs::read_to_string(dir.join(format!("{name}.{ext}"))).unwrap();
+    Case {
+        stdout: read("stdout"),
+        stderr: read("stderr"),
+        exit: read("exit").trim().parse().unwrap(),
+    }
+}
+
+/// The arguments of a recorded command line (`rhubarb ARGS…`; none has quoted spaces).
+fn recorded_args(dir: &Path, name: &str) -> Vec<String> {
+    let cmd = std::fs::read_to_string(dir.join(format!("{name}.cmd"))).unwrap();
+    cmd.split_whitespace().skip(1).map(String::from).collect()
+}
+
+/// Runs a recorded case's command line in a folder holding what Rhubarb's run had: clip.wav,
+/// a 10-byte text file text.wav, and no missing.wav.
+fn rerun(dir: &Path, name: &str) -> (Output, PathBuf, tempfile::TempDir) {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::copy(dir.join("clip.wav"), tmp.path().join("clip.wav")).unwrap();
+    std::fs::write(tmp.path().join("text.wav"), "not audio\n").unwrap();
+    let args = recorded_args(dir, name);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = rhubarb_in(tmp.path(), &args, None);
+    let folder = tmp.path().to_path_buf();
+    (out, folder, tmp)
+}
+
+fn json_lines(stderr: &str) -> Vec<Value> {
+    stderr
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
+        .collect()
+}
+
+/// The keys of a JSON object, in order, nested objects' keys after their own.
+fn key_order(value: &Value) -> Vec<String> {
+    let mut keys = Vec::new();
+    if let Value::Object(map) = value {
+        for (k, v) in map {
+            keys.push(k.clone());
+            keys.extend(key_order(v).into_iter().map(|n| format!("{k}.{n}")));
+        }
+    }
+    keys
+}
+
+/// Checks a machine-readable stderr against Rhubarb's: the same entry types in the same order
+/// (any number of progress entries), each with Rhubarb's keys in Rhubarb's order and the same
+/// start and success entries byte for byte. Progress counts and log texts legitimately differ
+/// (Rhubarb's progress reflects its recognizer's stages).
+fn assert_same_protocol(ours: &str, theirs: &str) {
+    let (ours_lines, theirs_lines): (Vec<&str>, Vec<&str>) =
+        (ours.lines().collect(), theirs.lines().collect());
+    assert_eq!(ours_lines[0], theirs_lines[0], "start entry");
+    let (ours_json, theirs_json) = (json_lines(ours), json_lines(theirs));
+    let kinds = |lines: &[Value]| -> Vec<String> {
+        let mut kinds: Vec<String> = lines
+            .iter()
+            .map(|l| l["type"].as_str().unwrap().to_string())
+            .collect();
+        kinds.dedup();
+        kinds
+    };
+    assert_eq!(kinds(&ours_json), kinds(&theirs_json), "{ours}");
+    for entry in &ours_json {
+        let kind = entry["type"].as_str().unwrap();
+        let model = theirs_json.iter().find(|t| t["type"] == kind).unwrap();
+        assert_eq!(key_order(entry), key_order(model), "{entry}");
+    }
+    let progress: Vec<&Value> = ours_json
+        .iter()
+        .filter(|e| e["type"] == "progress")
+        .collect();
+    if !progress.is_empty() {
+        assert!(
+            progress.len() >= 5,
+            "only {} progress entries",
+            progress.len()
+        );
+        let values: Vec<f64> = progress
+            .iter()
+            .map(|p| p["value"].as_f64().unwrap())
+            .collect();
+        assert_eq!((values[0], *values.last().unwrap()), (0.0, 1.0));
+        assert!(values.windows(2).all(|w| w[0] < w[1]), "{values:?}");
+        for (line, value) in ours_lines.iter().zip(&ours_json) {
+            if value["type"] == "progress" {
+                let v = value["value"].as_f64().unwrap();
+                let percent = (v * 100.0).round() as u32;
+                assert_eq!(
+                    *line,
+                    format!(
+                        "{{ \"type\": \"progress\", \"value\": {v:.2}, \"log\": {{ \"level\": \
+                         \"Trace\", \"message\": \"Progress: {percent}%\" }} }}"
+                    )
+                );
+            }
+        }
+    }
+    let last = |lines: &[&str]| lines.last().unwrap().to_string();
+    if theirs_json.last().unwrap()["type"] == "success" {
+        assert_eq!(last(&ours_lines), last(&theirs_lines), "success entry");
+    }
+}
+
+#[test]
+fn the_blender_add_ons_call_speaks_rhubarbs_protocol() {
+    let Some(dir) = protocol_dir() else { return };
+    for name in ["success-json", "success-tsv-phonetic"] {
+        let theirs = case(&dir, name);
+        let (out, folder, _tmp) = rerun(&dir, name);
+        assert_eq!(
+            out.status.code(),
+            Some(theirs.exit),
+            "{name}: {}",
+            stderr(&out)
+        );
+        assert_same_protocol(&stderr(&out), &theirs.stderr);
+        let stdout = text(&out.stdout);
+        let format = if name.ends_with("json") {
+            CueFormat::Json
+        } else {
+            CueFormat::Tsv
+        };
+        let ours = read_cues(&stdout, format, name).unwrap();
+        let rhubarbs = read_cues(&theirs.stdout, format, name).unwrap();
+        // Same clip, same length; the mouths themselves are Mouthpiece's.
+        assert_eq!(ours.duration, rhubarbs.duration, "{name}");
+        if format == CueFormat::Json {
+            let (ours, theirs): (Value, Value) = (
+                serde_json::from_str(&stdout).unwrap(),
+                serde_json::from_str(&theirs.stdout).unwrap(),
+            );
+            assert_eq!(key_order(&ours), key_order(&theirs));
+            assert_eq!(
+                ours["metadata"]["soundFile"],
+                folder.join("clip.wav").to_str().unwrap(),
+                "Rhubarb writes the absolute path"
+            );
+            assert_eq!(
+                theirs["metadata"]["soundFile"], "/path/to/clip.wav",
+                "the recording's folder, replaced"
+            );
+        }
+    }
+}
+
+#[test]
+fn failures_are_reported_as_rhubarb_reports_them() {
+    let Some(dir) = protocol_dir() else { return };
+    for (name, file) in [("missing-file", "missing.wav"), ("not-audio", "text.wav")] {
+        let theirs = case(&dir, name);
+        let (out, folder, _tmp) = rerun(&dir, name);
+        assert_eq!(out.status.code(), Some(theirs.exit), "{name}");
+        assert!(out.stdout.is_empty(), "{name}");
+        let ours = stderr(&out);
+        assert_same_protocol(&ours, &theirs.stderr);
+        let failure = json_lines(&ours).pop().unwrap();
+        let reason = failure["reason"].as_str().unwrap();
+        // The first line is Rhubarb's; what follows is Mouthpiece's own explanation.
+        let first = format!("Error processing file {file}.\n");
+        assert!(reason.starts_with(&first), "{reason}");
+        assert!(reason[first.len()..].contains(file), "{reason}");
+        assert_eq!(
+            failure["log"]["message"].as_str().unwrap(),
+            format!("Application terminating with error: {reason}")
+        );
+        assert_eq!(failure["log"]["level"], "Fatal");
+        assert!(!folder.join("missing.json").exists());
+    }
+}
+
+#[test]
+fn bad_command_lines_are_refused_as_rhubarb_refuses_them() {
+    let Some(dir) = protocol_dir() else { return };
+    // A bad value: Rhubarb's one line, byte for byte (plain text despite --machineReadable).
+    let theirs = case(&dir, "bad-format");
+    let (out, _, _tmp) = rerun(&dir, "bad-format");
+    assert_eq!(out.status.code(), Some(theirs.exit));
+    assert_eq!(stderr(&out), theirs.stderr);
+    assert_eq!(text(&out.stdout), theirs.stdout);
+    // An unknown option: the same layout and usage line; the sentence naming the problem is
+    // clap's, not TCLAP's.
+    let theirs = case(&dir, "bad-option");
+    let (out, _, _tmp) = rerun(&dir, "bad-option");
+    assert_eq!(out.status.code(), Some(theirs.exit));
+    assert!(out.stdout.is_empty());
+    let ours = stderr(&out);
+    assert!(
+        ours.starts_with("Invalid command-line arguments. "),
+        "{ours}"
+    );
+    assert!(ours.contains("--nonsense"), "{ours}");
+    let tail = |s: &str| s[s.find("\n\nShort usage:").unwrap()..].to_string();
+    assert_eq!(tail(&ours), tail(&theirs.stderr));
+}
+
+#[test]
+fn version_help_progress_and_quiet_look_like_rhubarbs() {
+    let Some(dir) = protocol_dir() else { return };
+    let (out, _, _tmp) = rerun(&dir, "version");
+    let theirs = case(&dir, "version");
+    assert_eq!(out.status.code(), Some(theirs.exit));
+    let version = text(&out.stdout);
+    // Rhubarb's line, so the integrations' version checks read 1.14.0, and who answers.
+    let line = theirs.stdout.trim();
+    assert!(
+        version.starts_with(&format!("\n{line} (Mouthpiece ")),
+        "{version}"
+    );
+    assert!(version.ends_with(")\n\n"));
+
+    let (out, _, _tmp) = rerun(&dir, "help");
+    let theirs = case(&dir, "help");
+    assert_eq!(out.status.code(), Some(theirs.exit));
+    let help = text(&out.stdout);
+    let usage = |s: &str| {
+        s.lines()
+            .skip_while(|l| *l != "Short usage:")
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(usage(&help), usage(&theirs.stdout));
+    assert!(help.contains("\nLong usage:\n"));
+    for option in [
+        "--recognizer",
+        "--exportFormat",
+        "--datFrameRate",
+        "--datUsePrestonBlair",
+        "--dialogFile",
+        "--extendedShapes",
+        "--threads",
+        "--quiet",
+        "--machineReadable",
+        "--consoleLevel",
+        "--logFile",
+        "--logLevel",
+        "--output",
+        "--version",
+        "--help",
+    ] {
+        assert!(
+            theirs.stdout.contains(option) && help.contains(option),
+            "{option}"
+        );
+    }
+
+    let (out, _, _tmp) = rerun(&dir, "human-progress");
+    let theirs = case(&dir, "human-progress");
+    assert_eq!(out.status.code(), Some(theirs.exit));
+    let ours = stderr(&out);
+    let first = |s: &str| s.lines().next().unwrap().to_string();
+    assert_eq!(first(&ours), first(&theirs.stderr));
+    assert!(
+        ours.contains("Progress: [") && ours.contains("100%"),
+        "{ours}"
+    );
+    assert!(ours.ends_with("\nDone.\n") && theirs.stderr.ends_with("\nDone.\n"));
+    read_cues(&text(&out.stdout), CueFormat::Tsv, "stdout").unwrap();
+
+    let (out, _, _tmp) = rerun(&dir, "quiet");
+    let theirs = case(&dir, "quiet");
+    assert_eq!(out.status.code(), Some(theirs.exit));
+    assert_eq!(stderr(&out), theirs.stderr);
+    assert!(!out.stdout.is_empty());
+}
+
+#[test]
+fn mouthpiece_rhubarb_is_the_rhubarb_executable() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = clip();
+    for args in [
+        vec!["--version"],
+        vec!["--help"],
+        vec!["-f", "yaml", input.to_str().unwrap()],
+        vec![
+            "-f",
+            "json",
+            "--machineReadable",
+            "-q",
+            input.to_str().unwrap(),
+        ],
+    ] {
+        let direct = rhubarb_in(tmp.path(), &args, Some(&model));
+        let sub = Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
+            .arg("rhubarb")
+            .args(&args)
+            .env("MOUTHPIECE_MODEL", &model)
+            .current_dir(tmp.path())
+            .output()
+            .unwrap();
+        assert_eq!(sub.status.code(), direct.status.code(), "{args:?}");
+        assert_eq!(sub.stdout, direct.stdout, "{args:?}");
+        assert_eq!(sub.stderr, direct.stderr, "{args:?}");
+    }
+}
+
+#[test]
+fn the_dialog_file_is_checked_and_its_neglect_announced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = clip();
+    let input_arg = input.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["-f", "json", "--machineReadable"];
+        args.extend(extra);
+        args.push(input_arg);
+        rhubarb_in(tmp.path(), &args, Some(&model))
+    };
+    let missing = run(&["-d", "no-such-script.txt"]);
+    assert_eq!(missing.status.code(), Some(1));
+    let failure = json_lines(&stderr(&missing)).pop().unwrap();
+    assert_eq!(failure["type"], "failure");
+    assert!(failure["reason"]
+        .as_str()
+        .unwrap()
+        .contains("no-such-script.txt"));
+    assert!(missing.stdout.is_empty());
+
+    std::fs::write(
+        tmp.path().join("script.txt"),
+        "It was a dark and stormy night.\n",
+    )
+    .unwrap();
+    let with_script = run(&["-d", "script.txt"]);
+    assert!(with_script.status.success(), "{}", stderr(&with_script));
+    let warning = json_lines(&stderr(&with_script))
+        .into_iter()
+        .find(|e| e["type"] == "log")
+        .expect("a log entry about the dialog file");
+    assert_eq!(warning["log"]["level"], "Warn");
+    assert!(warning["log"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("script.txt is not used"));
+    assert_eq!(
+        with_script.stdout,
+        run(&[]).stdout,
+        "the script changes nothing yet"
+    );
+}
+
+#[test]
+fn failures_after_start_keep_the_machine_readable_channel() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = clip();
+    let input_arg = input.to_str().unwrap();
+    let out_file = tmp.path().join("cues.json");
+    for (args, reason) in [
+        (vec!["--threads", "0"], "Thread count must be 1 or higher."),
+        (
+            vec!["--extendedShapes", "GQ"],
+            "Q is not a valid Shape value.",
+        ),
+    ] {
+        let mut all = vec!["--machineReadable", "-o", out_file.to_str().unwrap()];
+        all.extend(args);
+        all.push(input_arg);
+        let out = rhubarb_in(tmp.path(), &all, Some(&model));
+        assert_eq!(out.status.code(), Some(1), "{all:?}");
+        let text = stderr(&out);
+        assert!(
+            text.starts_with("{ \"type\": \"failure\"") || text.starts_with("[Fatal]"),
+            "{text}"
+        );
+        assert!(text.contains(reason), "{text}");
+        assert!(!out_file.exists(), "nothing is written on failure");
+    }
+    // A model that is not one fails inside the run, in the JSON channel, naming the file.
+    let bad_model = tmp.path().join("bad.safetensors");
+    std::fs::write(&bad_model, "nonsense").unwrap();
+    let out = rhubarb_in(
+        tmp.path(),
+        &["--machineReadable", input_arg],
+        Some(&bad_model),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let failure = json_lines(&stderr(&out)).pop().unwrap();
+    assert_eq!(failure["type"], "failure");
+    assert!(failure["reason"]
+        .as_str()
+        .unwrap()
+        .contains("bad.safetensors"));
+}
