@@ -115,8 +115,8 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
     let model = seeded_model(tmp.path());
     let input = clip();
     let input_arg = input.to_str().unwrap();
-    // The full animation, at each engine rate a DAT option asks for (50 fps DAT is made
-    // from the 24 fps animation).
+    // The full animation, at each engine rate a DAT option asks for (12 and 50 fps DAT are
+    // made from the 24 fps animation).
     let full = |fps: &str| {
         let s = mouthpiece(&[
             "sync",
@@ -134,7 +134,6 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
         read_cues(&text(&s.stdout), CueFormat::Json, "sync").unwrap()
     };
     let (at24, at30) = (full("24"), full("30"));
-    let mut shape_changes = 0;
     for extended in EXTENDED {
         for (format, dat_rate, preston, animation) in [
             (CueFormat::Tsv, 24, false, &at24),
@@ -143,6 +142,7 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
             (CueFormat::Dat, 24, false, &at24),
             (CueFormat::Dat, 30, true, &at30),
             (CueFormat::Dat, 50, false, &at24),
+            (CueFormat::Dat, 12, true, &at24),
         ] {
             let mut expected = CueTrack {
                 sound_file: input_arg.into(),
@@ -173,12 +173,10 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
                 &format!("\"{}\"", std::path::absolute(&input).unwrap().display()),
             );
             assert_eq!(text(&r.stdout), want, "{args:?}");
-            shape_changes += usize::from(want.contains('G') != extended.contains('G'));
         }
     }
     // The seeded model's animation uses G and H, so the subsets really change the files.
     assert!(at24.cues.iter().any(|c| c.shape == "G" || c.shape == "H"));
-    let _ = shape_changes;
 }
 
 /// `../shared/reference/rhubarb/protocol/`, or `None` (with a note) when `../shared` is absent.

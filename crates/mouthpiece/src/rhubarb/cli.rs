@@ -27,8 +27,9 @@ const OPTIONS: &str = "\
 -f <dat|tsv|xml|json>, --exportFormat <dat|tsv|xml|json>
         The export format (default tsv), byte-compatible with Rhubarb's.
 --datFrameRate <number>
-        Only for dat exporter: the desired frame rate, 24 to 100 (default 24). At 24, 25,
-        30 and 60 fps the animation is made at that rate; at others it is made at 24 fps.
+        Only for dat exporter: the desired frame rate, 1 to 100 (default 24; Rhubarb
+        accepts 24 to 100). At 24, 25, 30 and 60 fps the animation is made at that rate; at
+        others it is made at 24 fps and numbered at the rate asked for.
 --datUsePrestonBlair
         Only for dat exporter: uses the Preston Blair mouth shape names.
 -d <string>, --dialogFile <string>
@@ -206,13 +207,15 @@ impl Settings {
     }
 }
 
-/// Rhubarb checks the DAT frame rate only when it writes DAT; so does this.
+/// Rhubarb checks the DAT frame rate only when it writes DAT; so does this. Rhubarb refuses
+/// rates under 24, but OpenToonz passes its scene's rate, and animation on twos (12 fps) is
+/// common: the DAT writer numbers frames at any rate from 1 to 100.
 fn dat_frame_rate(fps: f64, format: CueFormat) -> Result<u32, String> {
     if format != CueFormat::Dat {
         return Ok(24);
     }
-    if !(24.0..=100.0).contains(&fps) {
-        return Err("Frame rate must be between 24 and 100 fps.".into());
+    if !(1.0..=100.0).contains(&fps) {
+        return Err("Frame rate must be between 1 and 100 fps.".into());
     }
     if fps.fract() != 0.0 {
         return Err(format!(
@@ -333,7 +336,11 @@ mod tests {
         );
         assert_eq!(
             dat_fps(&["-f", "dat", "--datFrameRate", "12", "a.wav"]),
-            Err("Frame rate must be between 24 and 100 fps.".into())
+            Ok(12)
+        );
+        assert_eq!(
+            dat_fps(&["-f", "dat", "--datFrameRate", "101", "a.wav"]),
+            Err("Frame rate must be between 1 and 100 fps.".into())
         );
         assert!(dat_fps(&["-f", "dat", "--datFrameRate", "29.97", "a.wav"])
             .unwrap_err()

@@ -13,6 +13,7 @@ pub struct TargetShapes {
 impl TargetShapes {
     /// Parses an `--extendedShapes` value: any letters of Rhubarb's chart, in any order and
     /// case (a basic letter adds nothing, as in Rhubarb); the empty string means A–F only.
+    /// Double quotes are ignored: Rhubarb for Spine passes `""` itself to mean none.
     pub fn parse(extended: &str) -> Result<TargetShapes, String> {
         let mut shapes = TargetShapes {
             g: false,
@@ -21,7 +22,7 @@ impl TargetShapes {
         };
         for ch in extended.chars() {
             match ch.to_ascii_uppercase() {
-                'A'..='F' => {}
+                'A'..='F' | '"' => {}
                 'G' => shapes.g = true,
                 'H' => shapes.h = true,
                 'X' => shapes.x = true,
@@ -60,6 +61,10 @@ mod tests {
             assert_eq!(ghx.shape(viseme), VisemeSet::Rhubarb.shape(viseme));
         }
         assert_eq!(ghx, TargetShapes::parse("xhgABC").unwrap());
+        assert_eq!(
+            TargetShapes::parse("\"\"").unwrap(),
+            TargetShapes::parse("").unwrap()
+        );
     }
 
     #[test]
