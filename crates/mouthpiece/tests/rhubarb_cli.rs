@@ -589,3 +589,44 @@ fn failures_after_start_keep_the_machine_readable_channel() {
         .unwrap()
         .contains("bad.safetensors"));
 }
+
+#[test]
+fn the_log_file_gets_the_entries_of_its_level() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = clip();
+    let log = tmp.path().join("rhubarb.log");
+    let out = rhubarb_in(
+        tmp.path(),
+        &[
+            "-q",
+            "--logFile",
+            log.to_str().unwrap(),
+            "--logLevel",
+            "Info",
+            input.to_str().unwrap(),
+        ],
+        Some(&model),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[0],
+        format!(
+            "[Info] Application startup. Input file: {}.",
+            input.display()
+        )
+    );
+    assert_eq!(
+        *lines.last().unwrap(),
+        "[Info] Application terminating normally."
+    );
+    assert!(lines
+        .iter()
+        .any(|l| l.starts_with("[Info] Recognizer pocketSphinx")));
+    assert!(
+        !text.contains("[Trace]") && !text.contains("[Debug]"),
+        "{text}"
+    );
+}
