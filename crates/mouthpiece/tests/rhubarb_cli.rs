@@ -25,6 +25,13 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8(bytes.to_vec()).unwrap()
 }
 
+/// A temporary folder holding a seeded model (the binary may have no built-in model).
+fn with_seeded_model() -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    (tmp, model)
+}
+
 fn clip() -> PathBuf {
     fixtures().join("audio/clip-16k.wav")
 }
@@ -58,8 +65,7 @@ const EXTENDED: [&str; 8] = ["GHX", "", "G", "H", "X", "GH", "GX", "HX"];
 
 #[test]
 fn with_all_extended_shapes_the_file_is_what_sync_writes() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = clip();
     let input_arg = input.to_str().unwrap();
     // (rhubarb options, the same settings for sync)
@@ -111,8 +117,7 @@ fn with_all_extended_shapes_the_file_is_what_sync_writes() {
 
 #[test]
 fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = clip();
     let input_arg = input.to_str().unwrap();
     // The full animation, at each engine rate a DAT option asks for (12 and 50 fps DAT are
@@ -472,8 +477,7 @@ fn version_help_progress_and_quiet_look_like_rhubarbs() {
 
 #[test]
 fn mouthpiece_rhubarb_is_the_rhubarb_executable() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = clip();
     for args in [
         vec!["--version"],
@@ -503,8 +507,7 @@ fn mouthpiece_rhubarb_is_the_rhubarb_executable() {
 
 #[test]
 fn the_dialog_file_is_checked_and_its_neglect_announced() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = clip();
     let input_arg = input.to_str().unwrap();
     let run = |extra: &[&str]| {
@@ -548,8 +551,7 @@ fn the_dialog_file_is_checked_and_its_neglect_announced() {
 
 #[test]
 fn failures_after_start_keep_the_machine_readable_channel() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = clip();
     let input_arg = input.to_str().unwrap();
     let out_file = tmp.path().join("cues.json");
@@ -592,8 +594,7 @@ fn failures_after_start_keep_the_machine_readable_channel() {
 
 #[test]
 fn the_log_file_gets_the_entries_of_its_level() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = clip();
     let log = tmp.path().join("rhubarb.log");
     let out = rhubarb_in(
