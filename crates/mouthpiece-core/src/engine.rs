@@ -12,7 +12,7 @@ use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
 use crate::model::lstm::softmax;
 use crate::model::{Lstm, LstmState, Model};
-use crate::resample::{InputResampler, ResamplerError};
+use crate::resample::{BlockResampler, ResampleError, MIN_BLOCK};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
 /// Output frame rates animation tools use.
@@ -31,7 +31,7 @@ impl Default for EngineConfig {
     fn default() -> Self {
         EngineConfig {
             fps: 24,
-            input_rate: 16_000,
+            input_rate: crate::SAMPLE_RATE,
         }
     }
 }
@@ -44,7 +44,7 @@ pub enum EngineError {
     #[error(transparent)]
     Features(#[from] FeatureConfigError),
     #[error(transparent)]
-    Resampler(#[from] ResamplerError),
+    Resampler(#[from] ResampleError),
 }
 
 /// One output frame.
@@ -84,7 +84,8 @@ pub struct OwnedVisemeEvent {
 
 /// A real-time lip-sync stream.
 pub struct LipSync {
-    resampler: Option<InputResampler>,
+    /// Passes samples through when the input is at the model's rate.
+    resampler: BlockResampler,
     extractor: FeatureExtractor,
     decoder: Decoder,
     input_rate: u32,
@@ -117,9 +118,8 @@ impl LipSync {
             return Err(EngineError::Fps(config.fps));
         }
         let features = &model.metadata().features;
-        let resampler = (config.input_rate != features.sample_rate)
-            .then(|| InputResampler::new(config.input_rate, features.sample_rate))
-            .transpose()?;
+        // The block the file path uses too, so a microphone gives the samples a file would.
+        let resampler = BlockResampler::new(config.input_rate, features.sample_rate, MIN_BLOCK)?;
         let steps_per_second = features.sample_rate / features.hop as u32;
         Ok(LipSync {
             resampler,
@@ -133,7 +133,7 @@ impl LipSync {
     /// Algorithmic latency in milliseconds: from a sample's arrival to the viseme of the step it
     /// falls in (feature lookahead + temporal shift + noise filter, plus any resampler delay).
     pub fn latency_ms(&self, model: &Model) -> f64 {
-        model.latency_ms() + self.resampler.as_ref().map_or(0.0, |r| r.delay_ms())
+        model.latency_ms() + self.resampler.delay_ms()
     }
 
     /// Output frame rate.
@@ -158,10 +158,7 @@ impl LipSync {
         let mut feed = |chunk: &[f32]| {
             extractor.push(chunk, |_, x| decoder.on_feature(x, on_event));
         };
-        match resampler {
-            Some(r) => r.push(samples, &mut feed),
-            None => feed(samples),
-        }
+        resampler.push(samples, &mut feed);
     }
 
     /// Ends the stream: emits the remaining frames of the audio pushed so far (every frame
@@ -178,9 +175,7 @@ impl LipSync {
 
     /// Forgets the stream so far; the next push starts a new stream at time 0.
     pub fn reset(&mut self) {
-        if let Some(r) = &mut self.resampler {
-            r.reset();
-        }
+        self.resampler.reset();
         self.extractor.reset();
         self.decoder.reset();
         self.input_samples = 0;

@@ -51,14 +51,14 @@ pub mod features;
 pub mod filter;
 pub mod model;
 pub mod phones;
-mod resample;
+pub mod resample;
 pub mod viseme;
 
 pub use engine::{sync_samples, EngineConfig, EngineError, LipSync, OwnedVisemeEvent, VisemeEvent};
 pub use features::{
     extract_features, ConditionerConfig, FeatureConfig, FeatureConfigError, FeatureExtractor,
-    FeatureMatrix, InputConditioner,
+    FeatureMatrix, InputConditioner, SAMPLE_RATE,
 };
 pub use model::{Model, ModelError, ModelMetadata};
-pub use resample::{InputResampler, ResamplerError};
+pub use resample::{BlockResampler, ResampleError};
 pub use viseme::{MouthClass, Viseme, VisemeSet, NUM_VISEMES};

@@ -17,9 +17,7 @@ pub mod cues;
 #[warn(missing_docs)]
 pub mod labels;
 
-pub use audio::{
-    decode_audio, load_audio, resample_to_16k, stream_audio, Audio, AudioError, AudioInfo,
-};
+pub use audio::{decode_audio, load_audio, stream_audio, Audio, AudioError, AudioInfo};
 pub use cues::{
     read_cues, read_cues_file, sample_at_frames, validate_shapes, write_cues, Cue, CueError,
     CueFormat, CueTrack, ReadOptions, WriteOptions,

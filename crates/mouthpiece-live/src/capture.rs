@@ -23,7 +23,7 @@ use crate::status::Status;
 pub const RETRY: Duration = Duration::from_secs(2);
 
 /// The model's own rate: opening the device at it spares the engine's resampler and its delay.
-const MODEL_RATE: u32 = 16_000;
+const MODEL_RATE: u32 = mouthpiece_core::SAMPLE_RATE;
 
 /// How to open the capture device.
 #[derive(Debug, Clone, Default)]

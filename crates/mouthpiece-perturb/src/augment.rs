@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::noise::{white, BabblePool};
 use crate::rng::Rng;
-use crate::{band, level, room, speed};
+use crate::{band, level, room, speed, PerturbError};
 
 /// Which perturbations training may apply, and their ranges.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,7 +58,7 @@ impl AugmentSpec {
     /// `copies=N`, e.g. `speed,vtlp,noise,copies=4`; `none` is no augmentation (`None`).
     /// Defaults: speed ±10%, VTLP ±10%, noise in half the copies (5–30 dB SNR, half white,
     /// half babble), a 0.2–0.8 s room in 30%, the telephone band in 20%.
-    pub fn parse(list: &str) -> Result<Option<Self>, String> {
+    pub fn parse(list: &str) -> Result<Option<Self>, PerturbError> {
         if list.trim() == "none" {
             return Ok(None);
         }
@@ -72,14 +72,8 @@ impl AugmentSpec {
                 "phone" => spec.phone = 0.2,
                 _ => match item.strip_prefix("copies=").map(str::parse::<usize>) {
                     Some(Ok(n)) if (1..=16).contains(&n) => spec.copies = n,
-                    Some(_) => return Err(format!("{item:?}: copies must be 1 to 16")),
-                    None => {
-                        return Err(format!(
-                            "unknown perturbation {item:?}: use {} (comma-separated), \
-                             copies=N, or none",
-                            PERTURBATION_NAMES.join(", ")
-                        ))
-                    }
+                    Some(_) => return Err(PerturbError::Copies(item.into())),
+                    None => return Err(PerturbError::UnknownPerturbation(item.into())),
                 },
             }
         }
@@ -177,9 +171,9 @@ impl Draw {
         x: &[f32],
         pool: &BabblePool,
         index: Option<usize>,
-    ) -> Result<Vec<f32>, String> {
+    ) -> Result<Vec<f32>, PerturbError> {
         let mut rng = Rng::derive(self.seed, "draw", 0);
-        let mut y = speed::change_speed(x, self.speed).map_err(|e| e.to_string())?;
+        let mut y = speed::change_speed(x, self.speed)?;
         if let Some(rt60) = self.rt60_s {
             y = room::reverberate(&y, rt60, &mut rng);
         }
@@ -209,9 +203,11 @@ mod tests {
         assert_eq!((s.speed, s.vtlp, s.noise, s.copies), (0.1, 0.1, 0.0, 4));
         assert!(AugmentSpec::parse("speed,echo")
             .unwrap_err()
+            .to_string()
             .contains("echo"));
         assert!(AugmentSpec::parse("copies=0")
             .unwrap_err()
+            .to_string()
             .contains("copies"));
     }
 

@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use crate::noise::{white, BabblePool};
 use crate::rng::Rng;
-use crate::{band, level, room};
+use crate::{band, level, room, PerturbError};
 
 /// A listening condition applied to a clean recording before it is scored.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,7 +40,7 @@ impl Condition {
         pool: &BabblePool,
         index: Option<usize>,
         seed: u64,
-    ) -> Result<Vec<f32>, String> {
+    ) -> Result<Vec<f32>, PerturbError> {
         let mut rng = Rng::derive(seed, "condition", 0);
         let mut y = x.to_vec();
         match *self {
@@ -51,7 +51,7 @@ impl Condition {
             Condition::Babble { snr_db } => {
                 let noise = pool
                     .babble(x.len(), index, &mut rng)
-                    .ok_or("babble needs at least two recordings to mix")?;
+                    .ok_or(PerturbError::NoBabble)?;
                 level::mix_at_snr(&mut y, &noise, snr_db);
             }
             Condition::Reverb { rt60_s } => y = room::reverberate(x, rt60_s, &mut rng),
@@ -74,18 +74,22 @@ impl fmt::Display for Condition {
 }
 
 impl FromStr for Condition {
-    type Err = String;
+    type Err = PerturbError;
 
     /// `clean`, `white20`, `babble20` (any SNR in dB from −10 to 60), `reverb` (0.6 s) or
     /// `reverb0.8` (0.1–3 s), `phone`.
-    fn from_str(s: &str) -> Result<Self, String> {
-        let number = |rest: &str, lo: f32, hi: f32, what: &str| -> Result<f32, String> {
+    fn from_str(s: &str) -> Result<Self, PerturbError> {
+        let number = |rest: &str, lo: f32, hi: f32, what: &'static str| {
             rest.parse::<f32>()
                 .ok()
                 .filter(|v| (lo..=hi).contains(v))
-                .ok_or_else(|| format!("{s:?}: the {what} must be a number from {lo} to {hi}"))
+                .ok_or_else(|| PerturbError::Number {
+                    input: s.into(),
+                    what,
+                    lo,
+                    hi,
+                })
         };
-        let unknown = || format!("unknown condition {s:?}: use one of {STANDARD_CONDITIONS}");
         Ok(match s {
             "clean" => Condition::Clean,
             "phone" => Condition::Telephone,
@@ -104,7 +108,7 @@ impl FromStr for Condition {
                         rt60_s: number(r, 0.1, 3.0, "RT60 in seconds")?,
                     }
                 } else {
-                    return Err(unknown());
+                    return Err(PerturbError::UnknownCondition(s.into()));
                 }
             }
         })
@@ -125,10 +129,15 @@ mod tests {
             "reverb".parse::<Condition>().unwrap(),
             Condition::Reverb { rt60_s: 0.6 }
         );
-        assert!("white".parse::<Condition>().unwrap_err().contains("SNR"));
+        assert!("white"
+            .parse::<Condition>()
+            .unwrap_err()
+            .to_string()
+            .contains("SNR"));
         assert!("pink20"
             .parse::<Condition>()
             .unwrap_err()
+            .to_string()
             .contains("unknown condition"));
     }
 

@@ -17,6 +17,7 @@ pub mod augment;
 mod band;
 pub mod condition;
 mod convolve;
+mod error;
 pub mod level;
 pub mod noise;
 pub mod rng;
@@ -25,8 +26,9 @@ pub mod speed;
 
 pub use augment::{AugmentSpec, Draw};
 pub use condition::Condition;
+pub use error::PerturbError;
 pub use noise::BabblePool;
 pub use rng::Rng;
 
 /// The sample rate of every signal here (the engine's).
-pub const SAMPLE_RATE: u32 = 16_000;
+pub use mouthpiece_core::SAMPLE_RATE;

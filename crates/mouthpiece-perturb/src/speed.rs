@@ -1,18 +1,19 @@
 //! Speed perturbation (Ko et al. 2015): the recording played faster or slower, pitch and
 //! formants moving with it, as a different talker's rate and voice would.
 
-use mouthpiece_io::audio::{resample_to_16k, AudioError};
+use mouthpiece_core::resample::resample;
+use mouthpiece_core::ResampleError;
 
 use crate::SAMPLE_RATE;
 
 /// `x` played at `factor` times its speed (1.1: 10% faster and shorter): the samples are read as
 /// if recorded at 16000·factor Hz and resampled to 16 kHz.
-pub fn change_speed(x: &[f32], factor: f32) -> Result<Vec<f32>, AudioError> {
+pub fn change_speed(x: &[f32], factor: f32) -> Result<Vec<f32>, ResampleError> {
     let rate = (SAMPLE_RATE as f32 * factor).round() as u32;
     if rate == SAMPLE_RATE {
         return Ok(x.to_vec());
     }
-    resample_to_16k(x, rate)
+    resample(x, rate, SAMPLE_RATE)
 }
 
 /// The factor [`change_speed`] really applies: the resampling rate is a whole number of Hz.

@@ -145,7 +145,9 @@ fn perturbed_features(
     opts: &LoadOptions<'_>,
 ) -> Result<mouthpiece_core::features::FeatureMatrix, String> {
     let clean = pool.signal(j).ok_or("the recording is silent")?;
-    let samples = draw.apply(clean, pool, Some(j))?;
+    let samples = draw
+        .apply(clean, pool, Some(j))
+        .map_err(|e| e.to_string())?;
     let warp = VocalTractWarp::new(f64::from(draw.vtlp)).ok_or("vocal-tract warp out of range")?;
     warped_features_with_tail(&samples, &opts.features, warp)
 }

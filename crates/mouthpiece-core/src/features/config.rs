@@ -5,6 +5,11 @@ use thiserror::Error;
 
 use super::mfcc::{MelFilterbank, VocalTractWarp};
 
+/// The paper's 16 kHz: the rate features are computed at, so the rate every audio path converts
+/// to (files in `mouthpiece-io`, microphones in the engine) and the default of
+/// [`FeatureConfig::sample_rate`].
+pub const SAMPLE_RATE: u32 = 16_000;
+
 /// A configuration value the feature pipeline cannot work with.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
 #[error("invalid feature config: `{field}` {reason}")]
@@ -71,7 +76,7 @@ fn is_false(v: &bool) -> bool {
 impl Default for FeatureConfig {
     fn default() -> Self {
         Self {
-            sample_rate: 16_000,
+            sample_rate: SAMPLE_RATE,
             window: 400,
             hop: 160,
             fft_size: 512,

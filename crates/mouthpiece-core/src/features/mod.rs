@@ -77,6 +77,6 @@ mod mfcc;
 pub mod synth;
 
 pub use conditioner::{soft_limit, InputConditioner};
-pub use config::{ConditionerConfig, FeatureConfig, FeatureConfigError};
+pub use config::{ConditionerConfig, FeatureConfig, FeatureConfigError, SAMPLE_RATE};
 pub use extractor::{extract_features, extract_warped_features, FeatureExtractor, FeatureMatrix};
 pub use mfcc::VocalTractWarp;

@@ -1,7 +1,9 @@
 //! Checks on decoded samples at the source rate, before anything smooths them; block by block,
 //! so a file is checked as it streams.
 
-use super::{AudioError, MAX_SOURCE_RATE, MIN_SOURCE_RATE};
+use mouthpiece_core::resample::{MAX_INPUT_RATE, MIN_INPUT_RATE};
+
+use super::AudioError;
 
 /// Peak below this (−60 dBFS) is reported as silence.
 const SILENCE_PEAK: f32 = 0.001;
@@ -11,7 +13,7 @@ const CLIP_LEVEL: f32 = 0.999;
 const CLIP_FRACTION: f64 = 0.01;
 
 pub(crate) fn check_rate(rate: u32, name: &str) -> Result<(), AudioError> {
-    if (MIN_SOURCE_RATE..=MAX_SOURCE_RATE).contains(&rate) {
+    if (MIN_INPUT_RATE..=MAX_INPUT_RATE).contains(&rate) {
         Ok(())
     } else {
         Err(AudioError::BadSampleRate {

@@ -77,8 +77,8 @@ pub enum AudioError {
     /// The sample rate is missing or outside the range speech can be analysed at.
     #[error(
         "{name}: unusable sample rate {rate} Hz (supported: {min} to {max} Hz)",
-        min = super::MIN_SOURCE_RATE,
-        max = super::MAX_SOURCE_RATE
+        min = mouthpiece_core::resample::MIN_INPUT_RATE,
+        max = mouthpiece_core::resample::MAX_INPUT_RATE
     )]
     BadSampleRate { name: String, rate: u32 },
     /// The resampler refused the input (should not happen for rates that pass the rate check).

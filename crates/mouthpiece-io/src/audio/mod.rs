@@ -1,7 +1,7 @@
 //! Audio files to 16 kHz mono `f32`: the only input the engine takes.
 //!
 //! Decoding goes through symphonia (WAV, FLAC, MP3, Ogg Vorbis; integer PCM of 8 to 32 bits and
-//! float PCM of 32 and 64 bits), channels are averaged, and the result is resampled with rubato's
+//! float PCM of 32 and 64 bits), channels are averaged, and the result is resampled with the core's
 //! FFT resampler. Problems that make a file unusable are [`AudioError`]s; problems that only make
 //! the animation suspicious (a truncated tail, silence, clipping, a DC offset) are
 //! [`Audio::warnings`].
@@ -12,7 +12,6 @@
 mod checks;
 mod decode;
 mod error;
-mod resample;
 mod source;
 
 use std::io::{Read, Seek, SeekFrom};
@@ -22,9 +21,10 @@ use symphonia::core::io::{MediaSource, MediaSourceStream, ReadOnlySource};
 
 pub use checks::MAX_SAMPLE;
 pub use error::AudioError;
-pub use resample::{resample_to_16k, MAX_SOURCE_RATE, MIN_SOURCE_RATE, TARGET_RATE};
+/// The rate decoded audio has: the engine's [`SAMPLE_RATE`](mouthpiece_core::SAMPLE_RATE).
+pub use mouthpiece_core::SAMPLE_RATE as TARGET_RATE;
 
-use resample::StreamResampler;
+use mouthpiece_core::resample::{BlockResampler, MIN_BLOCK};
 
 /// Decoded audio, mono at [`TARGET_RATE`].
 #[derive(Clone, Debug, PartialEq)]
@@ -263,7 +263,7 @@ fn stream_source<'s>(
 struct Stage<'n> {
     name: &'n str,
     /// Set by the first packet, with the source rate and channel count.
-    resampler: Option<StreamResampler>,
+    resampler: Option<BlockResampler>,
     rate: u32,
     channels: usize,
     /// Frames seen at the source rate.
@@ -299,14 +299,21 @@ impl<'n> Stage<'n> {
                 checks::check_rate(rate, name)?;
                 self.rate = rate;
                 self.channels = channels.max(1);
-                self.resampler.insert(StreamResampler::new(rate, name)?)
+                let resampler = BlockResampler::new(rate, TARGET_RATE, MIN_BLOCK).map_err(|e| {
+                    AudioError::Resample {
+                        name: name.into(),
+                        detail: e.to_string(),
+                    }
+                })?;
+                self.resampler.insert(resampler)
             }
         };
         checks::check_finite(interleaved, self.channels, self.frames, rate, name)?;
         self.levels.add(interleaved);
         self.frames += (interleaved.len() / self.channels) as u64;
         downmix(interleaved, self.channels, &mut self.mono);
-        resampler.push(&self.mono, on_block)
+        resampler.push(&self.mono, on_block);
+        Ok(())
     }
 
     fn finish(
@@ -319,8 +326,7 @@ impl<'n> Stage<'n> {
             Some(r) if self.frames > 0 => r,
             _ => return Err(AudioError::Empty { name: name.into() }),
         };
-        resampler.finish(on_block)?;
-        let samples = resampler.emitted();
+        let samples = resampler.finish(on_block);
         let mut warnings = report.warnings;
         warnings.extend(self.levels.warnings(name));
         Ok(AudioInfo {

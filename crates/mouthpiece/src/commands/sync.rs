@@ -62,7 +62,7 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     let model = load_model(args.model.as_deref())?;
     let engine = EngineConfig {
         fps: args.fps,
-        input_rate: 16_000,
+        input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
     // Fail on a bad frame rate before any file is decoded.
     mouthpiece_core::LipSync::new(&model, engine)?;

@@ -1,0 +1,55 @@
+//! Test helpers shared by the Mouthpiece crates (a dev-dependency only).
+//!
+//! Tests that need a well-formed WAV file write it here, with hound; tests that write odd or
+//! broken headers on purpose (`mouthpiece-io`'s format tests, `tools/make_bad_inputs.sh`) build
+//! their bytes by hand.
+
+use std::io::{Cursor, Seek, Write};
+use std::path::Path;
+
+use hound::{SampleFormat, WavSpec, WavWriter};
+
+/// Writes mono 16-bit PCM at `rate`, sample by sample (hours of it never sit in memory).
+pub fn write_wav(path: &Path, rate: u32, samples: impl IntoIterator<Item = i16>) {
+    let spec = WavSpec {
+        channels: 1,
+        sample_rate: rate,
+        bits_per_sample: 16,
+        sample_format: SampleFormat::Int,
+    };
+    let file = std::fs::File::create(path).map(std::io::BufWriter::new);
+    file.map_err(hound::Error::from)
+        .and_then(|mut w| encode(&mut w, spec, samples))
+        .unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+}
+
+/// A mono 32-bit float WAV file at `rate`, in memory: the samples come back from a decoder
+/// exactly.
+pub fn wav_f32(rate: u32, samples: &[f32]) -> Vec<u8> {
+    let spec = WavSpec {
+        channels: 1,
+        sample_rate: rate,
+        bits_per_sample: 32,
+        sample_format: SampleFormat::Float,
+    };
+    let mut bytes = Cursor::new(Vec::new());
+    encode(&mut bytes, spec, samples.iter().copied()).expect("writing to memory cannot fail");
+    bytes.into_inner()
+}
+
+/// Full scale of 16-bit PCM: `x` in [-1, 1] as a sample (clipped beyond).
+pub fn pcm16(x: f32) -> i16 {
+    (x.clamp(-1.0, 1.0) * 32767.0) as i16
+}
+
+fn encode<W: Write + Seek, S: hound::Sample>(
+    out: W,
+    spec: WavSpec,
+    samples: impl IntoIterator<Item = S>,
+) -> hound::Result<()> {
+    let mut writer = WavWriter::new(out, spec)?;
+    for s in samples {
+        writer.write_sample(s)?;
+    }
+    writer.finalize()
+}
