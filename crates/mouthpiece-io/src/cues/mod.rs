@@ -12,11 +12,11 @@
 mod dat;
 mod error;
 mod json;
-mod minixml;
 mod time;
 mod track;
 mod tsv;
 mod xml;
+mod xml_tree;
 
 use std::fmt;
 use std::io::Write;

@@ -2,9 +2,9 @@
 
 use std::io::Write;
 
-use super::minixml::{parse, Element};
 use super::time::{format_cs, CsCue, Timeline};
 use super::track::{assemble_spans, Entry};
+use super::xml_tree::{parse, Element};
 use super::{CueError, CueTrack, WriteOptions};
 
 pub(crate) fn write(
