@@ -26,7 +26,7 @@ seed() { # seed TARGET SELECTOR FILE...: copies files into the corpus with a sel
 seed audio_decode 0 fixtures/audio/*
 seed cue_files 0 crates/mouthpiece-io/tests/data/rhubarb/*.tsv
 seed cue_files 1 crates/mouthpiece-io/tests/data/rhubarb/*.json
-seed cue_files 2 crates/mouthpiece-io/tests/data/rhubarb/*.xml
+seed cue_files 2 crates/mouthpiece-io/tests/data/rhubarb/*.xml fixtures/bad/labels/*.xml
 seed cue_files 3 crates/mouthpiece-io/tests/data/rhubarb/*.dat
 mkdir -p fuzz/corpus/textgrid fuzz/corpus/papagayo fuzz/corpus/model_file fuzz/corpus/engine_push
 cp fixtures/librivox/*.TextGrid fuzz/corpus/textgrid/

@@ -264,6 +264,18 @@ labels = {
     "zero-fps.pgo": "lipsync version 1\nx.wav\n0\n24\n0\n",
     "not-papagayo.pgo": "hello\n",
 }
+# An XML depth bomb (20 000 nested elements overflowed a recursive reader's stack), and a long
+# Rhubarb file (20 000 cues, 1 MB) whose last cue overlaps: its error must name the right line
+# without the reader rescanning the file for every tag.
+labels["deep-nesting.xml"] = ('<?xml version="1.0" encoding="utf-8"?>\n<rhubarbResult>\n'
+                              + "<m>" * 20000 + "\n")
+labels["large-overlap-at-end.xml"] = (
+    '<?xml version="1.0" encoding="utf-8"?>\n<rhubarbResult>\n  <metadata>\n'
+    '    <soundFile>x.wav</soundFile>\n    <duration>1000.00</duration>\n  </metadata>\n'
+    "  <mouthCues>\n"
+    + "".join(f'    <mouthCue start="{k * 5 // 100}.{k * 5 % 100:02d}" end="{(k + 1) * 5 // 100}.'
+              f'{(k + 1) * 5 % 100:02d}">{"X" if k % 2 else "B"}</mouthCue>\n' for k in range(19999))
+    + '    <mouthCue start="999.90" end="1000.00">X</mouthCue>\n  </mouthCues>\n</rhubarbResult>\n')
 for name, text in labels.items():
     write(f"{L}/{name}", text.encode())
 write(f"{L}/not-utf8.tsv", b"0.00\tX\n0.50\t\xff\xfe\n1.00\tX\n")

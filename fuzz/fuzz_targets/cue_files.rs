@@ -1,5 +1,6 @@
 //! Rhubarb TSV/JSON/XML and Moho DAT readers: any text parses or errors; what parses is a valid
-//! track and writes back out.
+//! track and writes back out. XML is also read under a thousand levels of nesting, which must be
+//! refused rather than overflow the stack.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -13,6 +14,10 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let format = CueFormat::ALL[selector as usize % CueFormat::ALL.len()];
+    if format == CueFormat::Xml {
+        let deep = format!("{}{text}", "<m>".repeat(1000));
+        assert!(read_cues(&deep, format, "fuzz").is_err());
+    }
     if let Ok(track) = read_cues(text, format, "fuzz") {
         track.validate("fuzz").expect("readers return valid tracks");
         for out in CueFormat::ALL {

@@ -491,6 +491,11 @@ const LABELS: &[(&str, Result<usize, &str>)] = &[
         Err(":9: cue at 0.5 s overlaps the previous cue (ends 0.6 s)"),
     ),
     ("unclosed.xml", Err(":5: <mouthCues> is never closed")),
+    ("deep-nesting.xml", Err(":3: elements nested more than 64 deep")),
+    (
+        "large-overlap-at-end.xml",
+        Err(":20007: cue at 999.9 s overlaps the previous cue (ends 999.95 s)"),
+    ),
     ("unknown-shape.dat", Err(": shape \"Q\" is not a shape")),
     (
         "unsorted.dat",
