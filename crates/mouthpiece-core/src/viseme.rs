@@ -2,7 +2,9 @@
 //!
 //! The model's native set is the 12 visemes of Adobe Character Animator used by the paper; every
 //! other chart is a fixed many-to-one map from it (`shared/reference/visemes.md`, "Other mouth
-//! charts"). Output files name shapes in the chosen [`VisemeSet`].
+//! charts"). Output files name shapes in the chosen [`VisemeSet`]; reading a track back,
+//! [`detect_set`] tells its chart from its names and [`shapes_to_visemes`] maps them, Preston
+//! Blair names ([`PRESTON_BLAIR`]) included.
 
 use std::fmt;
 use std::str::FromStr;
@@ -266,6 +268,102 @@ fn toonboom_class(shape: &str) -> Option<MouthClass> {
         .map(Viseme::mouth_class)
 }
 
+/// The chart a track's shape names are in: the 12-set when every name is a 12-set name, else
+/// Rhubarb when every name is a Rhubarb letter, as `shared/tools/score.py` decides. Toon Boom's
+/// letters are a subset of Rhubarb's, so they are read as Rhubarb's. `None` when neither fits.
+pub fn detect_set<S: AsRef<str>>(shapes: &[S]) -> Option<VisemeSet> {
+    [VisemeSet::Ch12, VisemeSet::Rhubarb]
+        .into_iter()
+        .find(|set| {
+            shapes
+                .iter()
+                .all(|s| set.mouth_class_of(s.as_ref()).is_some())
+        })
+}
+
+/// Rhubarb's letters and their Preston Blair names (Papagayo, Moho), as Rhubarb's DAT exporter
+/// maps them; last, Papagayo's `WQ`, the small pucker Rhubarb draws as F (Rhubarb never writes
+/// it, but DAT files exported from Papagayo do).
+pub const PRESTON_BLAIR: [(&str, &str); 10] = [
+    ("A", "MBP"),
+    ("B", "etc"),
+    ("C", "E"),
+    ("D", "AI"),
+    ("E", "O"),
+    ("F", "U"),
+    ("G", "FV"),
+    ("H", "L"),
+    ("X", "rest"),
+    ("F", "WQ"),
+];
+
+/// The Preston Blair name Rhubarb's DAT exporter writes for a Rhubarb letter.
+pub fn rhubarb_to_preston_blair(letter: &str) -> Option<&'static str> {
+    PRESTON_BLAIR
+        .iter()
+        .find(|(l, _)| *l == letter)
+        .map(|(_, pb)| *pb)
+}
+
+/// A Preston Blair mouth name as a Rhubarb letter, ignoring case.
+pub fn preston_blair_to_rhubarb(name: &str) -> Option<&'static str> {
+    PRESTON_BLAIR
+        .iter()
+        .find(|(_, pb)| pb.eq_ignore_ascii_case(name))
+        .map(|(letter, _)| *letter)
+}
+
+/// Why shape names cannot be read as visemes.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShapeError {
+    /// A name in none of the charts (the first such).
+    #[error(
+        "shape {0:?} is not a shape of the 12-viseme, Rhubarb (A-H, X) or Preston Blair charts"
+    )]
+    Unknown(String),
+    /// Every name is known, but not all in one chart (the first name of each chart given).
+    #[error("shapes {0:?} and {1:?} are from different charts; a file must use one")]
+    Mixed(String, String),
+}
+
+/// Shape names to 12-set visemes through the detected chart's representatives; Preston Blair
+/// names are tried when neither the 12-set nor Rhubarb fits.
+pub fn shapes_to_visemes<S: AsRef<str>>(shapes: &[S]) -> Result<Vec<Viseme>, ShapeError> {
+    let in_set = detect_set(shapes).and_then(|set| {
+        shapes
+            .iter()
+            .map(|s| set.representative(s.as_ref()))
+            .collect::<Option<Vec<_>>>()
+    });
+    if let Some(frames) = in_set {
+        return Ok(frames);
+    }
+    let from_pb =
+        |s: &str| preston_blair_to_rhubarb(s).and_then(|l| VisemeSet::Rhubarb.representative(l));
+    if let Some(frames) = shapes.iter().map(|s| from_pb(s.as_ref())).collect() {
+        return Ok(frames);
+    }
+    let names: Vec<&str> = shapes.iter().map(AsRef::as_ref).collect();
+    if let Some(odd) = names
+        .iter()
+        .find(|s| detect_set(&[**s]).is_none() && from_pb(s).is_none())
+    {
+        return Err(ShapeError::Unknown(odd.to_string()));
+    }
+    // All known, so some name shares no chart with the first one.
+    let Some(&first) = names.first() else {
+        return Ok(Vec::new());
+    };
+    let same_chart = |a: &str, b: &str| {
+        detect_set(&[a, b]).is_some() || (from_pb(a).is_some() && from_pb(b).is_some())
+    };
+    let other = names
+        .iter()
+        .find(|s| !same_chart(first, s))
+        .unwrap_or(&first);
+    Err(ShapeError::Mixed(first.to_string(), other.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -329,5 +427,38 @@ mod tests {
     fn set_ids_parse_case_insensitively() {
         assert_eq!("Rhubarb".parse::<VisemeSet>().unwrap(), VisemeSet::Rhubarb);
         assert!("papagayo".parse::<VisemeSet>().is_err());
+    }
+
+    #[test]
+    fn set_detection_follows_score_py() {
+        assert_eq!(detect_set(&["Neutral", "D", "F"]), Some(VisemeSet::Ch12));
+        // D and F are names in both charts: a track of only those reads as the 12-set.
+        assert_eq!(detect_set(&["D", "F"]), Some(VisemeSet::Ch12));
+        assert_eq!(detect_set(&["X", "D", "H"]), Some(VisemeSet::Rhubarb));
+        assert_eq!(detect_set(&["X", "Ah"]), None);
+    }
+
+    #[test]
+    fn preston_blair_names_map_through_rhubarb() {
+        let v = shapes_to_visemes(&["rest", "MBP", "AI", "WQ", "etc"]).unwrap();
+        assert_eq!(
+            v,
+            [
+                Viseme::Neutral,
+                Viseme::M,
+                Viseme::Ah,
+                Viseme::WOo,
+                Viseme::D
+            ]
+        );
+        let unknown = ShapeError::Unknown("Q".into());
+        assert_eq!(shapes_to_visemes(&["X", "Q"]).unwrap_err(), unknown);
+        let mixed = ShapeError::Mixed("Neutral".into(), "X".into());
+        assert_eq!(shapes_to_visemes(&["Neutral", "X"]).unwrap_err(), mixed);
+        let mixed = ShapeError::Mixed("rest".into(), "Ah".into());
+        assert_eq!(
+            shapes_to_visemes(&["rest", "MBP", "Ah"]).unwrap_err(),
+            mixed
+        );
     }
 }

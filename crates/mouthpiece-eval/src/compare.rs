@@ -2,8 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
+use mouthpiece_core::viseme::detect_set;
 use mouthpiece_core::Viseme;
-use mouthpiece_io::corpus::{detect_set, CorpusItem};
+use mouthpiece_io::corpus::CorpusItem;
 use mouthpiece_io::cues::{read_cues_file, sample_at_frames, CueFormat};
 
 use crate::score::Prediction;

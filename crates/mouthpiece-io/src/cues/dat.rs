@@ -2,28 +2,13 @@
 
 use std::io::Write;
 
+use mouthpiece_core::viseme::{rhubarb_to_preston_blair, PRESTON_BLAIR};
+
 use super::time::Timeline;
 use super::track::assemble_keys;
 use super::{CueError, CueTrack, ReadOptions, WriteOptions};
 
 pub(crate) const HEADER: &str = "MohoSwitch1";
-
-/// Rhubarb's shapes and their Preston Blair names, as Rhubarb's DAT exporter maps them.
-const PRESTON_BLAIR: [(&str, &str); 9] = [
-    ("A", "MBP"),
-    ("B", "etc"),
-    ("C", "E"),
-    ("D", "AI"),
-    ("E", "O"),
-    ("F", "U"),
-    ("G", "FV"),
-    ("H", "L"),
-    ("X", "rest"),
-];
-
-/// Papagayo's Preston Blair set also has `WQ`, the small pucker Rhubarb draws as F; Rhubarb
-/// never writes it, but DAT files exported from Papagayo do.
-const PAPAGAYO_EXTRA: [(&str, &str); 1] = [("F", "WQ")];
 
 /// Longer than any animation; also keeps the centisecond arithmetic far from the range where
 /// `f64` loses whole centiseconds (the fuzzer hung the reader with a 15-digit frame number).
@@ -69,13 +54,9 @@ fn shape_name<'a>(shape: &'a str, opts: &WriteOptions<'_>) -> Result<&'a str, Cu
     if !opts.dat_preston_blair {
         return Ok(shape);
     }
-    PRESTON_BLAIR
-        .iter()
-        .find(|(letter, _)| *letter == shape)
-        .map(|(_, pb)| *pb)
-        .ok_or_else(|| CueError::NoPrestonBlairName {
-            shape: shape.into(),
-        })
+    rhubarb_to_preston_blair(shape).ok_or_else(|| CueError::NoPrestonBlairName {
+        shape: shape.into(),
+    })
 }
 
 pub(crate) fn write(
@@ -157,9 +138,9 @@ fn parse_key<'a>(
     }
     let shape = shape.trim();
     let shape = if opts.dat_preston_blair {
+        // Exact names here, as Rhubarb and Papagayo write them.
         PRESTON_BLAIR
             .iter()
-            .chain(&PAPAGAYO_EXTRA)
             .find(|(_, pb)| *pb == shape)
             .map(|(letter, _)| *letter)
             .ok_or_else(|| {
