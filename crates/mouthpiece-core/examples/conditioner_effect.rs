@@ -14,6 +14,7 @@
 use std::process::ExitCode;
 
 use mouthpiece_core::features::{extract_features, synth, FeatureConfig, FeatureMatrix};
+use mouthpiece_core::SAMPLE_RATE;
 
 const GAINS_DB: [f32; 5] = [-30.0, -20.0, -10.0, 0.0, 6.0];
 
@@ -109,38 +110,28 @@ fn scaled_error(
     sum / n as f64
 }
 
-/// 16-bit mono PCM: a RIFF/WAVE file (16 kHz, 1 channel, 16 bits) or raw little-endian samples.
-fn read_pcm16(path: &str) -> Result<Vec<f32>, String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    let data = if bytes.starts_with(b"RIFF") && bytes.get(8..12) == Some(b"WAVE") {
-        wav_data(&bytes)?
-    } else {
-        &bytes[..]
-    };
-    Ok(data
-        .chunks_exact(2)
-        .map(|b| f32::from(i16::from_le_bytes([b[0], b[1]])) / 32768.0)
-        .collect())
-}
-
-fn wav_data(bytes: &[u8]) -> Result<&[u8], String> {
-    let mut pos = 12;
-    let mut format_ok = false;
-    while pos + 8 <= bytes.len() {
-        let id = &bytes[pos..pos + 4];
-        let len = u32::from_le_bytes(bytes[pos + 4..pos + 8].try_into().unwrap()) as usize;
-        let body = &bytes[pos + 8..(pos + 8 + len).min(bytes.len())];
-        match id {
-            b"fmt " if body.len() >= 16 => {
-                let u16_at = |i: usize| u16::from_le_bytes([body[i], body[i + 1]]);
-                let rate = u32::from_le_bytes(body[4..8].try_into().unwrap());
-                format_ok = u16_at(0) == 1 && u16_at(2) == 1 && rate == 16_000 && u16_at(14) == 16;
-            }
-            b"data" if format_ok => return Ok(body),
-            b"data" => return Err("needs 16 kHz mono 16-bit PCM".into()),
-            _ => {}
-        }
-        pos += 8 + len + (len & 1);
+/// 16-bit mono PCM: a WAV file (16 kHz, 1 channel, 16 bits; read with hound) or raw
+/// little-endian samples.
+fn read_pcm16(path: &str) -> Result<Vec<f32>, Box<dyn std::error::Error>> {
+    let bytes = std::fs::read(path)?;
+    let scale = |s: i16| f32::from(s) / 32768.0;
+    if !bytes.starts_with(b"RIFF") {
+        let raw = bytes
+            .chunks_exact(2)
+            .map(|b| i16::from_le_bytes([b[0], b[1]]));
+        return Ok(raw.map(scale).collect());
     }
-    Err("no data chunk".into())
+    let reader = hound::WavReader::new(&bytes[..])?;
+    let spec = reader.spec();
+    if (
+        spec.channels,
+        spec.sample_rate,
+        spec.bits_per_sample,
+        spec.sample_format,
+    ) != (1, SAMPLE_RATE, 16, hound::SampleFormat::Int)
+    {
+        return Err("needs 16 kHz mono 16-bit PCM".into());
+    }
+    let samples = reader.into_samples::<i16>().map(|s| s.map(scale));
+    Ok(samples.collect::<Result<_, _>>()?)
 }

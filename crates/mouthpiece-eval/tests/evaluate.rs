@@ -38,26 +38,9 @@ fn textgrid(phones: &[(f64, f64, &str)]) -> String {
 }
 
 /// 16-bit mono 16 kHz PCM: a tone with a silent first and last fifth.
-fn wav(seconds: f64) -> Vec<u8> {
+fn write_wav(path: &Path, seconds: f64) {
     let n = (seconds * 16_000.0) as u32;
-    let mut bytes = Vec::new();
-    bytes.extend_from_slice(b"RIFF");
-    bytes.extend_from_slice(&(36 + 2 * n).to_le_bytes());
-    bytes.extend_from_slice(b"WAVEfmt ");
-    for (value, width) in [
-        (16u32, 4),
-        (1, 2),
-        (1, 2),
-        (16_000, 4),
-        (32_000, 4),
-        (2, 2),
-        (16, 2),
-    ] {
-        bytes.extend_from_slice(&value.to_le_bytes()[..width]);
-    }
-    bytes.extend_from_slice(b"data");
-    bytes.extend_from_slice(&(2 * n).to_le_bytes());
-    for i in 0..n {
+    let samples = (0..n).map(|i| {
         let voiced = i > n / 5 && i < 4 * n / 5;
         let t = f64::from(i) / 16_000.0;
         let x = if voiced {
@@ -65,9 +48,9 @@ fn wav(seconds: f64) -> Vec<u8> {
         } else {
             0.0
         };
-        bytes.extend_from_slice(&(x as i16).to_le_bytes());
-    }
-    bytes
+        x as i16
+    });
+    mouthpiece_testkit::write_wav(path, 16_000, samples);
 }
 
 const PHONES: [(f64, f64, &str); 5] = [
@@ -81,13 +64,13 @@ const PHONES: [(f64, f64, &str); 5] = [
 fn write_corpus(root: &Path) {
     for (spk, id) in [("AA", "1"), ("AA", "2"), ("BB", "1"), ("BB", "2")] {
         std::fs::create_dir_all(root.join(spk)).unwrap();
-        std::fs::write(root.join(format!("{spk}/{id}.wav")), wav(1.0)).unwrap();
+        write_wav(&root.join(format!("{spk}/{id}.wav")), 1.0);
         std::fs::write(root.join(format!("{spk}/{id}.TextGrid")), textgrid(&PHONES)).unwrap();
     }
-    std::fs::write(root.join("BB/bad.wav"), wav(1.0)).unwrap();
+    write_wav(&root.join("BB/bad.wav"), 1.0);
     let bad = [(0.0, 0.5, "AA1"), (0.5, 1.0, "QQ")];
     std::fs::write(root.join("BB/bad.TextGrid"), textgrid(&bad)).unwrap();
-    std::fs::write(root.join("BB/unlabelled.wav"), wav(0.2)).unwrap();
+    write_wav(&root.join("BB/unlabelled.wav"), 0.2);
 }
 
 #[test]

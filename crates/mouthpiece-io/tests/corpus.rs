@@ -60,28 +60,11 @@ fn copy_tree(from: &Path, to: &Path) {
 /// 16-bit mono 16 kHz PCM: a quiet 220 Hz tone of `seconds`.
 fn write_wav(path: &Path, seconds: f64) {
     let n = (seconds * 16_000.0) as u32;
-    let mut bytes = Vec::with_capacity(44 + 2 * n as usize);
-    bytes.extend_from_slice(b"RIFF");
-    bytes.extend_from_slice(&(36 + 2 * n).to_le_bytes());
-    bytes.extend_from_slice(b"WAVEfmt ");
-    for (value, width) in [
-        (16u32, 4),
-        (1, 2),
-        (1, 2),
-        (16_000, 4),
-        (32_000, 4),
-        (2, 2),
-        (16, 2),
-    ] {
-        bytes.extend_from_slice(&value.to_le_bytes()[..width]);
-    }
-    bytes.extend_from_slice(b"data");
-    bytes.extend_from_slice(&(2 * n).to_le_bytes());
-    for i in 0..n {
-        let x = (i as f64 * 220.0 * std::f64::consts::TAU / 16_000.0).sin() * 3000.0;
-        bytes.extend_from_slice(&(x as i16).to_le_bytes());
-    }
-    std::fs::write(path, bytes).unwrap();
+    let tone = (0..n).map(|i| {
+        let x = (f64::from(i) * 220.0 * std::f64::consts::TAU / 16_000.0).sin() * 3000.0;
+        x as i16
+    });
+    mouthpiece_testkit::write_wav(path, 16_000, tone);
 }
 
 const GOOD_WAVS: [&str; 6] = ["AA/s1", "AA/s2", "AA/unlabelled", "BB/s1", "BB/s3", "BB/s4"];

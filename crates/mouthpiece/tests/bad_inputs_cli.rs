@@ -8,7 +8,6 @@
 
 mod common;
 
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -303,26 +302,11 @@ fn streamed_sync_equals_whole_buffer_sync() {
 }
 
 /// Writes a mono 16-bit WAV of `seconds` at `rate` made of a speech-like pattern (a tone with a
-/// syllable-rate envelope and pauses), block by block: hours of it never sit in memory.
+/// syllable-rate envelope and pauses), sample by sample: hours of it never sit in memory.
 fn write_long_wav(path: &Path, rate: u32, seconds: u64) {
-    let frames = u64::from(rate) * seconds;
-    let data_len = u32::try_from(frames * 2).expect("fits a WAV");
-    let mut w = BufWriter::with_capacity(1 << 20, std::fs::File::create(path).unwrap());
-    w.write_all(b"RIFF").unwrap();
-    w.write_all(&(36 + data_len).to_le_bytes()).unwrap();
-    w.write_all(b"WAVEfmt ").unwrap();
-    w.write_all(&16u32.to_le_bytes()).unwrap();
-    w.write_all(&1u16.to_le_bytes()).unwrap();
-    w.write_all(&1u16.to_le_bytes()).unwrap();
-    w.write_all(&rate.to_le_bytes()).unwrap();
-    w.write_all(&(rate * 2).to_le_bytes()).unwrap();
-    w.write_all(&2u16.to_le_bytes()).unwrap();
-    w.write_all(&16u16.to_le_bytes()).unwrap();
-    w.write_all(b"data").unwrap();
-    w.write_all(&data_len.to_le_bytes()).unwrap();
     // One 7-second period, repeated: syllables at 4 Hz for 5 s, then 2 s of pause.
-    let period: Vec<u8> = (0..7 * rate)
-        .flat_map(|k| {
+    let period: Vec<i16> = (0..7 * rate)
+        .map(|k| {
             let t = f64::from(k) / f64::from(rate);
             let env = if t < 5.0 {
                 (2.0 * std::f64::consts::PI * 2.0 * t).sin().max(0.0).sqrt()
@@ -333,16 +317,12 @@ fn write_long_wav(path: &Path, rate: u32, seconds: u64) {
                 .iter()
                 .map(|h| (2.0 * std::f64::consts::PI * 140.0 * h * t).sin() / h)
                 .sum();
-            ((0.25 * env * x * 32767.0 / 1.9) as i16).to_le_bytes()
+            (0.25 * env * x * 32767.0 / 1.9) as i16
         })
         .collect();
-    let mut left = frames as usize * 2;
-    while left > 0 {
-        let n = left.min(period.len());
-        w.write_all(&period[..n]).unwrap();
-        left -= n;
-    }
-    w.flush().unwrap();
+    let frames = u64::from(rate) * seconds;
+    let samples = period.iter().copied().cycle().take(frames as usize);
+    mouthpiece_testkit::write_wav(path, rate, samples);
 }
 
 /// Runs `mouthpiece` and samples its peak resident memory (VmHWM, in KiB) from /proc while it

@@ -48,6 +48,6 @@ fn read_file_text(path: &std::path::Path) -> Result<(String, String), LabelError
         name: name.clone(),
         source,
     })?;
-    let text = text::decode(&bytes).map_err(|msg| LabelError::syntax(&name, 1, msg))?;
+    let text = text::decode(&bytes).map_err(|e| LabelError::syntax(&name, 1, e.to_string()))?;
     Ok((name, text))
 }
