@@ -7,12 +7,12 @@
 //! - [`score`]: per-frame counts of one file ([`score_tracks`]) and their sums.
 //! - [`evaluate`]: the full streaming engine (feature extraction, LSTM, output filter) on every
 //!   file of a corpus, in parallel, plus any other systems' cue files side by side.
-//! - [`report`]: text tables, confusion matrices and JSON; [`plot`]: confusion heat maps (PNG).
+//! - [`report`]: text tables, confusion matrices, JSON and confusion heat maps (PNG, drawn by
+//!   `mouthpiece-plot`).
 
 #![warn(missing_docs)]
 
 pub mod compare;
-pub mod plot;
 pub mod report;
 pub mod score;
 

@@ -1,14 +1,28 @@
-//! Sums over files and speakers, the text report and the JSON report.
+//! Sums over files and speakers, the text report, the JSON report and confusion heat maps.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use mouthpiece_plot::{write_heat_map, PlotError};
 
 use mouthpiece_core::{MouthClass, Viseme};
 use serde_json::{json, Value};
 
 use crate::score::Counts;
 use crate::{EvalReport, FileEval, Outcome, System};
+
+/// Writes the 12-set confusion heat map of `counts` to `path` (PNG).
+pub fn write_confusion12(path: &Path, title: &str, counts: &Counts) -> Result<(), PlotError> {
+    let names: Vec<&str> = Viseme::ALL.iter().map(|v| v.name()).collect();
+    write_heat_map(path, title, &names, &counts.confusion12)
+}
+
+/// Writes the mouth-class confusion heat map of `counts` to `path` (PNG).
+pub fn write_confusion_class(path: &Path, title: &str, counts: &Counts) -> Result<(), PlotError> {
+    let names: Vec<&str> = MouthClass::ALL.iter().map(|c| c.name()).collect();
+    write_heat_map(path, title, &names, &counts.confusion_class)
+}
 
 /// One system's outcomes summed.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::Model;
-use mouthpiece_eval::plot::{write_confusion12, write_confusion_class};
+use mouthpiece_eval::report::{write_confusion12, write_confusion_class};
 use mouthpiece_eval::{evaluate, EvalOptions, Outcome, System};
 use mouthpiece_io::corpus::{scan_corpus, CorpusOptions};
 

@@ -9,7 +9,7 @@ use std::process::{Command, Output};
 
 use common::printed;
 
-use mouthpiece_eval::plot::{png, CHART_HEIGHT, CHART_WIDTH, SERIES_COLOURS};
+use mouthpiece_plot::{png, CHART_HEIGHT, CHART_WIDTH, SERIES_COLOURS};
 
 fn plot(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mouthpiece"))

@@ -1,14 +1,14 @@
 //! `mouthpiece plot DATA.tsv -o out.png`: a line chart of experiment results (say accuracy by
 //! epoch, one line per recipe, error bars for the spread over seeds), or with `--bars` a
 //! grouped bar chart of categorical data (say the share of frames of each viseme, one bar per
-//! animator style or system), drawn without plotting software.
+//! animator style or system), drawn by `mouthpiece-plot`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 use clap::Args;
-use mouthpiece_eval::plot::{read_bar_tsv, read_series_tsv, write_bar_chart, write_chart, Chart};
+use mouthpiece_plot::{read_bar_tsv, read_series_tsv, write_bar_chart, write_chart, Chart};
 
 #[derive(Args)]
 pub struct PlotArgs {
