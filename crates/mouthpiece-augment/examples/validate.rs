@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use mouthpiece_augment::{augment, validate, AugmentConfig, ReferenceSpec};
+use mouthpiece_augment::{augment, validate, AugmentConfig, AugmentError, ReferenceSpec};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_io::corpus::{reference_track, scan_corpus, CorpusOptions};
 use rayon::prelude::*;
@@ -26,8 +26,8 @@ fn main() -> anyhow::Result<()> {
     while let Some(a) = it.next() {
         let mut val = || it.next().cloned().unwrap_or_default();
         match a.as_str() {
-            "--features" => config.features = val().parse().map_err(anyhow::Error::msg)?,
-            "--step" => config.dtw.step = val().parse().map_err(anyhow::Error::msg)?,
+            "--features" => config.features = val().parse()?,
+            "--step" => config.dtw.step = val().parse()?,
             "--band" => config.dtw.band = val().parse()?,
             "--max-cost" => config.bounds.max_cost = val().parse()?,
             "--max-duration-ratio" => config.bounds.max_duration_ratio = val().parse()?,
@@ -35,7 +35,7 @@ fn main() -> anyhow::Result<()> {
             other => refs = other.to_string(),
         }
     }
-    let spec = ReferenceSpec::parse(&refs).map_err(anyhow::Error::msg)?;
+    let spec = ReferenceSpec::parse(&refs)?;
     let start = Instant::now();
     let corpus = scan_corpus(corpus_dir.as_ref(), &CorpusOptions::default())?;
     let outcome = augment(&corpus.items, &spec, &config);
@@ -44,7 +44,7 @@ fn main() -> anyhow::Result<()> {
         .items
         .par_iter()
         .map(|i| {
-            Some(reference_track(i, config.fps, AnimatorStyle::Default).map_err(|e| e.to_string()))
+            Some(reference_track(i, config.fps, AnimatorStyle::Default).map_err(AugmentError::from))
         })
         .collect();
     let v = validate(&corpus.items, &outcome, &own, config.min_run());

@@ -47,15 +47,13 @@ impl StepPattern {
 }
 
 impl std::str::FromStr for StepPattern {
-    type Err = String;
+    type Err = crate::AugmentError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.to_ascii_lowercase().as_str() {
             "symmetric2" => Ok(StepPattern::Symmetric2),
             "symmetricp1" | "p1" => Ok(StepPattern::SymmetricP1),
             "symmetricp05" | "p05" => Ok(StepPattern::SymmetricP05),
-            _ => Err(format!(
-                "unknown step pattern {s:?} (expected symmetric2, symmetricP05 or symmetricP1)"
-            )),
+            _ => Err(crate::AugmentError::UnknownStepPattern(s.to_string())),
         }
     }
 }

@@ -41,12 +41,12 @@ impl DtwFeatures {
 }
 
 impl std::str::FromStr for DtwFeatures {
-    type Err = String;
+    type Err = crate::AugmentError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "mfcc" => Ok(DtwFeatures::Mfcc),
             "all" => Ok(DtwFeatures::All),
-            _ => Err(format!("unknown DTW features {s:?} (expected mfcc or all)")),
+            _ => Err(crate::AugmentError::UnknownFeatures(s.to_string())),
         }
     }
 }

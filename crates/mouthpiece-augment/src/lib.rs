@@ -14,6 +14,7 @@
 //! animation; see `docs/augmentation.md` for the measured figures.
 
 pub mod dtw;
+pub mod error;
 pub mod features;
 pub mod output;
 pub mod pipeline;
@@ -24,6 +25,7 @@ pub mod unlabelled;
 pub mod validate;
 
 pub use dtw::{dtw, dtw_with, Alignment, DtwConfig, DtwError, StepPattern};
+pub use error::AugmentError;
 pub use features::{dtw_frames, DtwFeatures, DtwFrames};
 pub use pipeline::{augment, run_pairs, AugmentConfig, Outcome, PairResult, Recording};
 pub use plan::{plan_pairs, Pair, PlanOptions, ReferenceSpec};

@@ -11,6 +11,7 @@ use mouthpiece_io::audio::{load_audio, TARGET_RATE};
 use mouthpiece_io::corpus::{reference_track, CorpusItem};
 
 use crate::dtw::{dtw, DtwConfig};
+use crate::error::AugmentError;
 use crate::features::{dtw_frames, DtwFeatures, DtwFrames};
 use crate::plan::{plan_pairs, Pair, PlanOptions, ReferenceSpec};
 use crate::reject::{Bounds, Rejection};
@@ -93,8 +94,8 @@ impl PairResult {
 /// A run's results; `recordings[k]` and `references[k]` are indexed like the corpus items.
 pub struct Outcome {
     pub pairs: Vec<PairResult>,
-    pub recordings: Vec<Option<Result<Recording, String>>>,
-    pub references: Vec<Option<Result<VisemeTrack, String>>>,
+    pub recordings: Vec<Option<Result<Recording, AugmentError>>>,
+    pub references: Vec<Option<Result<VisemeTrack, AugmentError>>>,
 }
 
 /// Plans the pairs of `items` and aligns them.
@@ -113,7 +114,7 @@ pub fn run_pairs(items: &[CorpusItem], pairs: &[Pair], config: &AugmentConfig) -
         load_recording(&items[k], &feature_config, config.features)
     });
     let references = compute(items.len(), &refs, |k| {
-        reference_track(&items[k], config.fps, config.style).map_err(|e| e.to_string())
+        reference_track(&items[k], config.fps, config.style).map_err(AugmentError::from)
     });
     let pairs = pairs
         .par_iter()
@@ -130,10 +131,10 @@ pub fn run_pairs(items: &[CorpusItem], pairs: &[Pair], config: &AugmentConfig) -
 fn compute<T: Send>(
     len: usize,
     which: &BTreeSet<usize>,
-    f: impl Fn(usize) -> Result<T, String> + Sync,
-) -> Vec<Option<Result<T, String>>> {
-    let done: Vec<(usize, Result<T, String>)> = which.par_iter().map(|&k| (k, f(k))).collect();
-    let mut out: Vec<Option<Result<T, String>>> = (0..len).map(|_| None).collect();
+    f: impl Fn(usize) -> Result<T, AugmentError> + Sync,
+) -> Vec<Option<Result<T, AugmentError>>> {
+    let done: Vec<_> = which.par_iter().map(|&k| (k, f(k))).collect();
+    let mut out: Vec<Option<Result<T, AugmentError>>> = (0..len).map(|_| None).collect();
     for (k, r) in done {
         out[k] = Some(r);
     }
@@ -144,9 +145,13 @@ fn load_recording(
     item: &CorpusItem,
     config: &FeatureConfig,
     which: DtwFeatures,
-) -> Result<Recording, String> {
-    let audio = load_audio(&item.audio).map_err(|e| e.to_string())?;
-    let frames = dtw_frames(config, &audio.samples, which).map_err(|e| e.to_string())?;
+) -> Result<Recording, AugmentError> {
+    let audio = load_audio(&item.audio)?;
+    let frames =
+        dtw_frames(config, &audio.samples, which).map_err(|error| AugmentError::Features {
+            file: item.audio.display().to_string(),
+            error,
+        })?;
     Ok(Recording {
         frames,
         samples: audio.samples.len(),
@@ -154,18 +159,18 @@ fn load_recording(
     })
 }
 
-fn get<T>(v: &[Option<Result<T, String>>], k: usize) -> Result<&T, Rejection> {
+fn get<T>(v: &[Option<Result<T, AugmentError>>], k: usize) -> Result<&T, Rejection> {
     match &v[k] {
         Some(Ok(t)) => Ok(t),
-        Some(Err(e)) => Err(Rejection::Error(e.clone())),
+        Some(Err(e)) => Err(Rejection::Error(e.to_string())),
         None => Err(Rejection::Error("not computed".into())),
     }
 }
 
 fn run_pair(
     pair: Pair,
-    recordings: &[Option<Result<Recording, String>>],
-    references: &[Option<Result<VisemeTrack, String>>],
+    recordings: &[Option<Result<Recording, AugmentError>>],
+    references: &[Option<Result<VisemeTrack, AugmentError>>],
     config: &AugmentConfig,
 ) -> PairResult {
     let mut result = PairResult {
@@ -189,8 +194,8 @@ fn run_pair(
 /// Fills `result` in; `Err` is the first reason the pair is rejected.
 fn align_pair(
     result: &mut PairResult,
-    recordings: &[Option<Result<Recording, String>>],
-    references: &[Option<Result<VisemeTrack, String>>],
+    recordings: &[Option<Result<Recording, AugmentError>>],
+    references: &[Option<Result<VisemeTrack, AugmentError>>],
     config: &AugmentConfig,
 ) -> Result<(), Rejection> {
     let x = get(recordings, result.pair.reference)?;

@@ -11,6 +11,8 @@ use std::path::Path;
 
 use mouthpiece_io::corpus::CorpusItem;
 
+use crate::AugmentError;
+
 /// Which corpus items are references (carry the track that is transferred).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ReferenceSpec {
@@ -25,14 +27,17 @@ pub enum ReferenceSpec {
 impl ReferenceSpec {
     /// `all`, a comma-separated speaker list (`SF1,SM1`), or `@FILE`: one recording per line,
     /// as its corpus-relative path with or without the audio extension (`#` starts a comment).
-    pub fn parse(spec: &str) -> Result<ReferenceSpec, String> {
+    pub fn parse(spec: &str) -> Result<ReferenceSpec, AugmentError> {
         let spec = spec.trim();
         if spec.eq_ignore_ascii_case("all") {
             return Ok(ReferenceSpec::All);
         }
         if let Some(file) = spec.strip_prefix('@') {
-            let text = std::fs::read_to_string(file)
-                .map_err(|e| format!("{file}: cannot read the reference list: {e}"))?;
+            let text =
+                std::fs::read_to_string(file).map_err(|error| AugmentError::ReferenceList {
+                    file: file.to_string(),
+                    error,
+                })?;
             return Ok(ReferenceSpec::Recordings(parse_list(&text)));
         }
         let speakers: Vec<String> = spec
@@ -42,7 +47,7 @@ impl ReferenceSpec {
             .map(String::from)
             .collect();
         if speakers.is_empty() {
-            return Err("empty reference spec (expected SPK,SPK…, all or @FILE)".into());
+            return Err(AugmentError::EmptyReferenceSpec);
         }
         Ok(ReferenceSpec::Speakers(speakers))
     }

@@ -15,6 +15,7 @@ use mouthpiece_core::animator::VisemeTrack;
 use mouthpiece_core::Viseme;
 use mouthpiece_io::corpus::CorpusItem;
 
+use crate::error::AugmentError;
 use crate::pipeline::{Outcome, PairResult};
 use crate::transfer::{linear_warp, transfer_track};
 
@@ -110,7 +111,7 @@ pub struct Validation {
 pub fn validate(
     items: &[CorpusItem],
     outcome: &Outcome,
-    own: &[Option<Result<VisemeTrack, String>>],
+    own: &[Option<Result<VisemeTrack, AugmentError>>],
     min_run: usize,
 ) -> Validation {
     let mut v = Validation::default();
@@ -188,7 +189,7 @@ fn tally(g: &mut Group, r: &PairResult, score: Option<PairScore>) {
 fn score_pair(
     r: &PairResult,
     outcome: &Outcome,
-    own: &[Option<Result<VisemeTrack, String>>],
+    own: &[Option<Result<VisemeTrack, AugmentError>>],
     min_run: usize,
 ) -> Option<PairScore> {
     let track = r.track.as_ref()?;

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use mouthpiece_augment::output::{chosen_pairs, label_files, report_tsv, write_labels};
-use mouthpiece_augment::{augment, validate, AugmentConfig, ReferenceSpec};
+use mouthpiece_augment::{augment, validate, AugmentConfig, AugmentError, ReferenceSpec};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::synth::speech_like;
 use mouthpiece_io::corpus::{reference_track, scan_corpus, CorpusOptions, LabelKind};
@@ -130,7 +130,7 @@ fn warped_recording_receives_a_matching_track_and_files_read_back() {
     let own: Vec<_> = corpus
         .items
         .iter()
-        .map(|i| Some(reference_track(i, 24, AnimatorStyle::Default).map_err(|e| e.to_string())))
+        .map(|i| Some(reference_track(i, 24, AnimatorStyle::Default).map_err(AugmentError::from)))
         .collect();
     let v = validate(&corpus.items, &outcome, &own, config.min_run());
     let dtw_rate = v.all.dtw.viseme_rate();

@@ -7,6 +7,7 @@ use mouthpiece_io::corpus::{detect_set, CorpusItem};
 use mouthpiece_io::cues::{read_cues_file, sample_at_frames, CueFormat};
 
 use crate::score::Prediction;
+use crate::EvalError;
 
 /// Extensions looked for, in order, for an item's file in a compare folder.
 pub const COMPARE_EXTENSIONS: [&str; 3] = ["tsv", "json", "xml"];
@@ -25,8 +26,8 @@ pub fn find_output(dir: &Path, item: &CorpusItem) -> Option<PathBuf> {
 /// Frames whose centre is at or past the track's end take the end line's shape in TSV files
 /// (`score.py` reads that line as a cue; Rhubarb and Mouthpiece always write the chart's rest
 /// shape there, which is what is used here) and the last cue's in JSON and XML files.
-pub fn load_prediction(path: &Path, fps: u32, frames: usize) -> Result<Prediction, String> {
-    let track = read_cues_file(path).map_err(|e| e.to_string())?;
+pub fn load_prediction(path: &Path, fps: u32, frames: usize) -> Result<Prediction, EvalError> {
+    let track = read_cues_file(path)?;
     let names: Vec<&str> = track.cues.iter().map(|c| c.shape.as_str()).collect();
     let set = detect_set(&names).ok_or_else(|| unknown_chart(path, &names))?;
     let mut shapes = sample_at_frames(&track, f64::from(fps), frames);
@@ -43,18 +44,17 @@ pub fn load_prediction(path: &Path, fps: u32, frames: usize) -> Result<Predictio
         }
     }
     let sampled = detect_set(&shapes).unwrap_or(set);
-    Prediction::chart(sampled, &shapes).map_err(|shape| unknown_chart(path, &[shape.as_str()]))
+    Prediction::chart(sampled, &shapes).map_err(|shape| unknown_chart(path, &[shape.0.as_str()]))
 }
 
-fn unknown_chart(path: &Path, names: &[&str]) -> String {
+fn unknown_chart(path: &Path, names: &[&str]) -> EvalError {
     let odd = names
         .iter()
         .find(|n| detect_set(&[**n]).is_none())
         .copied()
         .unwrap_or_default();
-    format!(
-        "{}: shape {odd:?} is not a 12-set name or Rhubarb letter (A-H, X), and one file \
-         cannot mix the two",
-        path.display()
-    )
+    EvalError::UnknownChart {
+        file: path.display().to_string(),
+        shape: odd.to_string(),
+    }
 }

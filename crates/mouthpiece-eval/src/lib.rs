@@ -10,8 +10,6 @@
 //! - [`report`]: text tables, confusion matrices, JSON and confusion heat maps (PNG, drawn by
 //!   `mouthpiece-plot`).
 
-#![warn(missing_docs)]
-
 pub mod compare;
 pub mod report;
 pub mod score;
@@ -22,10 +20,11 @@ use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::{sync_samples, EngineConfig, EngineError, LipSync, Model, Viseme};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem, SkippedFile};
+use mouthpiece_io::CueError;
 use mouthpiece_perturb::{BabblePool, Condition};
 use rayon::prelude::*;
 
-pub use score::{score_tracks, Counts, Prediction};
+pub use score::{score_tracks, Counts, Prediction, UnknownShape};
 
 /// How a corpus is evaluated.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,12 +52,27 @@ impl Default for EvalOptions {
     }
 }
 
-/// Why an evaluation could not start (problems with single files are reported, not errors).
+/// Why an evaluation could not start, or a file of another system could not be scored (the
+/// problems of single files are reported in the results, not as errors of the run).
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
     /// The engine cannot run with these options (an unsupported frame rate).
     #[error(transparent)]
     Engine(#[from] EngineError),
+    /// Another system's cue file could not be read.
+    #[error(transparent)]
+    Cues(#[from] CueError),
+    /// Another system's cue file uses shapes of no known chart.
+    #[error(
+        "{file}: shape {shape:?} is not a 12-set name or Rhubarb letter (A-H, X), and one file \
+         cannot mix the two"
+    )]
+    UnknownChart {
+        /// The cue file.
+        file: String,
+        /// The first shape name of no chart.
+        shape: String,
+    },
 }
 
 /// A scored system: the engine, or a folder of cue files.
@@ -338,6 +352,6 @@ fn cue_file_outcome(dir: &Path, item: &CorpusItem, fps: u32, reference: &[Viseme
     };
     match compare::load_prediction(&path, fps, reference.len()) {
         Ok(prediction) => Outcome::Scored(Box::new(score_tracks(reference, &prediction))),
-        Err(e) => Outcome::Failed(e),
+        Err(e) => Outcome::Failed(e.to_string()),
     }
 }

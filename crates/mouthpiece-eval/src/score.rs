@@ -23,16 +23,19 @@ pub enum Prediction {
     },
 }
 
+/// A shape name that is not in the chart of a [`Prediction`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("shape {0:?} is not in the chart")]
+pub struct UnknownShape(pub String);
+
 impl Prediction {
     /// A track of `set`'s shape names; errs with the first name that is not one of them.
-    pub fn chart<S: AsRef<str>>(set: VisemeSet, shapes: &[S]) -> Result<Prediction, String> {
+    pub fn chart<S: AsRef<str>>(set: VisemeSet, shapes: &[S]) -> Result<Prediction, UnknownShape> {
+        let unknown = |s: &S| UnknownShape(s.as_ref().to_string());
         if set == VisemeSet::Ch12 {
             return shapes
                 .iter()
-                .map(|s| {
-                    set.representative(s.as_ref())
-                        .ok_or_else(|| s.as_ref().to_string())
-                })
+                .map(|s| set.representative(s.as_ref()).ok_or_else(|| unknown(s)))
                 .collect::<Result<_, _>>()
                 .map(Prediction::Visemes);
         }
@@ -43,7 +46,7 @@ impl Prediction {
                     .iter()
                     .copied()
                     .find(|name| *name == s.as_ref())
-                    .ok_or_else(|| s.as_ref().to_string())
+                    .ok_or_else(|| unknown(s))
             })
             .collect::<Result<_, _>>()?;
         Ok(Prediction::Chart { set, shapes })
@@ -282,7 +285,7 @@ mod tests {
         );
         assert_eq!(
             Prediction::chart(VisemeSet::Rhubarb, &["X", "Ah"]),
-            Err("Ah".to_string())
+            Err(UnknownShape("Ah".to_string()))
         );
     }
 

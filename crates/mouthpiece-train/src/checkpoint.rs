@@ -13,7 +13,6 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
 use candle_core::{Device, Tensor};
 use mouthpiece_core::model::LstmWeights;
 use serde::{Deserialize, Serialize};
@@ -21,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::adam::Adam;
 use crate::average::WeightAverage;
 use crate::dataset::NormStats;
+use crate::error::{Result, TrainError};
 use crate::network::{Network, PARAMETER_NAMES};
 use crate::recipe::Recipe;
 use crate::trainer::{Best, EpochRecord, TrainState};
@@ -123,11 +123,11 @@ pub fn save(model: &Path, state: &TrainState, run: &RunIdentity) -> Result<()> {
     };
     let tmp = tensor_path.with_extension("tmp");
     candle_core::safetensors::save(&tensors, &tmp)?;
-    std::fs::rename(&tmp, &tensor_path)?;
+    std::fs::rename(&tmp, &tensor_path).map_err(TrainError::io("write", &tensor_path))?;
     let tmp = json_path.with_extension("tmp");
-    std::fs::write(&tmp, serde_json::to_vec_pretty(&json)?)?;
-    std::fs::rename(&tmp, &json_path)?;
-    Ok(())
+    std::fs::write(&tmp, serde_json::to_vec_pretty(&json)?)
+        .map_err(TrainError::io("write", &tmp))?;
+    std::fs::rename(&tmp, &json_path).map_err(TrainError::io("write", &json_path))
 }
 
 /// Whether `model` has a checkpoint.
@@ -151,29 +151,32 @@ pub fn remove(model: &Path) -> std::io::Result<()> {
 /// The epoch limit may differ, so a finished run can be continued for more epochs.
 pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
     let (tensor_path, json_path) = checkpoint_paths(model);
-    let json: CheckpointJson = serde_json::from_slice(
-        &std::fs::read(&json_path)
-            .with_context(|| format!("cannot read {}", json_path.display()))?,
-    )
-    .with_context(|| format!("{} is not a checkpoint", json_path.display()))?;
+    let text = std::fs::read(&json_path).map_err(TrainError::io("read", &json_path))?;
+    let json: CheckpointJson = serde_json::from_slice(&text).map_err(|e| {
+        TrainError::Checkpoint(format!("{} is not a checkpoint: {e}", json_path.display()))
+    })?;
     if json.format != FORMAT || json.version != VERSION {
-        bail!("{}: unsupported checkpoint format", json_path.display());
+        return Err(TrainError::Checkpoint(format!(
+            "{}: unsupported checkpoint format",
+            json_path.display()
+        )));
     }
     check_identity(&json.run, run, &json_path)?;
-    let tensors = candle_core::safetensors::load(&tensor_path, &Device::Cpu)
-        .with_context(|| format!("cannot read {}", tensor_path.display()))?;
+    let tensors = candle_core::safetensors::load(&tensor_path, &Device::Cpu).map_err(|e| {
+        TrainError::Checkpoint(format!("cannot read {}: {e}", tensor_path.display()))
+    })?;
     let get = |name: &str| -> Result<&Tensor> {
-        tensors
-            .get(name)
-            .with_context(|| format!("{}: missing tensor {name}", tensor_path.display()))
+        tensors.get(name).ok_or_else(|| {
+            TrainError::Checkpoint(format!("{}: missing tensor {name}", tensor_path.display()))
+        })
     };
     let epochs: Vec<u32> = get("epochs_done")?.to_vec1()?;
     if epochs != [json.epochs_done as u32] {
-        bail!(
+        return Err(TrainError::Checkpoint(format!(
             "{} and {} are from different epochs (an interrupted save?): delete both or train without --resume",
             tensor_path.display(),
             json_path.display()
-        );
+        )));
     }
     let flat = |name: &str| -> Result<Vec<f32>> { Ok(get(name)?.flatten_all()?.to_vec1()?) };
     let network = Network::from_weights(&weights_from(&flat, "param", run)?)?;
@@ -227,11 +230,11 @@ fn check_identity(saved: &RunIdentity, now: &RunIdentity, path: &Path) -> Result
     } else {
         return Ok(());
     };
-    bail!(
+    Err(TrainError::Checkpoint(format!(
         "{} was made by a run with a different {what}; --resume continues only the same run \
          (same options and data), or train with --force to start over",
         path.display()
-    )
+    )))
 }
 
 /// Engine-layout weights from the five `prefix.*` tensors.

@@ -46,16 +46,17 @@ pub mod cache;
 pub mod checkpoint;
 pub mod copies;
 pub mod dataset;
+pub mod error;
 pub mod export;
 pub mod network;
 pub mod pipeline;
-pub mod progress;
 pub mod recipe;
 pub mod recurrence;
 pub use mouthpiece_perturb::rng;
 pub mod trainer;
 
 pub use dataset::{DataSummary, Dataset, NormStats, Utterance};
+pub use error::TrainError;
 pub use network::Network;
 pub use pipeline::{configure_process, run, TrainJob, TrainReport};
 pub use recipe::Recipe;

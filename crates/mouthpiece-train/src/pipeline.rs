@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::FeatureConfig;
 use mouthpiece_core::{Model, NUM_VISEMES};
@@ -17,6 +16,7 @@ use crate::copies::add_copies;
 use crate::dataset::{
     hold_out, load_corpus, DataSummary, Dataset, LoadOptions, NormStats, TAIL_FRAMES,
 };
+use crate::error::{Result, TrainError};
 use crate::export::{export_model, provenance, RunSummary};
 use crate::network::Network;
 use crate::recipe::Recipe;
@@ -118,7 +118,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
     let init = job.init.as_deref().map(load_init).transpose()?;
     let recipe = effective_recipe(job, init.as_ref(), observer)?;
     if let Some(dir) = job.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(TrainError::io("create", dir))?;
     }
     let features = init.as_ref().map_or_else(
         || FeatureConfig {
@@ -158,7 +158,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
     let best = state
         .best
         .as_ref()
-        .context("no epoch was run (is --epochs at least 1?)")?;
+        .ok_or_else(|| TrainError::Invalid("no epoch was run (is --epochs at least 1?)".into()))?;
     let summary = RunSummary {
         recipe: &recipe,
         seed: job.seed,
@@ -177,7 +177,8 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         &features,
         recipe.shift,
         provenance(&summary),
-    )?;
+    )
+    .map_err(TrainError::Export)?;
     write_atomically(&job.output, &model.to_bytes())?;
     Ok(TrainReport {
         best_epoch: best.epoch,
@@ -209,12 +210,12 @@ fn effective_recipe(
         }
         recipe.hidden = hidden;
     }
-    recipe.validate().map_err(anyhow::Error::msg)?;
+    recipe.validate()?;
     if recipe.shift > TAIL_FRAMES {
-        bail!(
+        return Err(TrainError::Invalid(format!(
             "shift {} exceeds the supported maximum of {TAIL_FRAMES} steps",
             recipe.shift
-        );
+        )));
     }
     Ok(recipe)
 }
@@ -256,9 +257,11 @@ fn prepare_data(
 }
 
 fn load_init(path: &Path) -> Result<Model> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    Model::from_bytes(&bytes)
-        .with_context(|| format!("{} is not a usable model file", path.display()))
+    let bytes = std::fs::read(path).map_err(TrainError::io("read", path))?;
+    Model::from_bytes(&bytes).map_err(|error| TrainError::InitModel {
+        path: path.to_path_buf(),
+        error,
+    })
 }
 
 fn describe_init(path: &Path, model: Option<&Model>) -> String {
@@ -281,11 +284,11 @@ fn initial_state(
         return checkpoint::load(&job.output, identity);
     }
     if job.resume {
-        bail!(
+        return Err(TrainError::Checkpoint(format!(
             "--resume: no checkpoint for {} (expected {})",
             job.output.display(),
             checkpoint::checkpoint_paths(&job.output).1.display()
-        );
+        )));
     }
     let network = match init {
         Some(model) => Network::from_weights(model.weights())?,
@@ -309,9 +312,11 @@ fn load_data(
     let cache = job
         .cache
         .as_deref()
-        .map(|dir| FeatureCache::new(dir, features, TAIL_FRAMES))
-        .transpose()
-        .context("cannot use the feature cache folder")?;
+        .map(|dir| {
+            FeatureCache::new(dir, features, TAIL_FRAMES)
+                .map_err(TrainError::io("use the feature cache folder", dir))
+        })
+        .transpose()?;
     let opts = LoadOptions {
         features: features.clone(),
         style: job.style,
@@ -324,7 +329,7 @@ fn load_data(
     if let Some(spec) = &job.recipe.augment {
         let copies = pool
             .install(|| add_copies(&mut train_set, &train_corpus, &opts, spec, job.seed))
-            .map_err(anyhow::Error::msg)?;
+            .map_err(TrainError::Invalid)?;
         observer.info(&format!(
             "augmentation: {} perturbed copies ({} from the feature cache); each epoch trains \
              on one version of every recording",
@@ -347,7 +352,9 @@ fn load_data(
         }
     }
     if train_set.utterances.is_empty() || val_set.utterances.is_empty() {
-        bail!("no usable training or validation files (see the rejected files above)");
+        return Err(TrainError::Invalid(
+            "no usable training or validation files (see the rejected files above)".into(),
+        ));
     }
     Ok((train_set, train_summary, val_set, val_summary))
 }
@@ -360,7 +367,7 @@ fn select_items(job: &TrainJob) -> Result<(Corpus, Corpus)> {
             exclude_speakers: exclude.to_vec(),
             manifest: job.manifest.clone(),
         };
-        scan_corpora(roots, &opts).map_err(anyhow::Error::from)
+        scan_corpora(roots, &opts).map_err(TrainError::from)
     };
     if !job.val_corpora.is_empty() {
         return Ok((
@@ -375,7 +382,9 @@ fn select_items(job: &TrainJob) -> Result<(Corpus, Corpus)> {
     }
     let all = scan(&job.corpora, &job.speakers, &[])?;
     if all.items.len() < 2 {
-        bail!("one file cannot be split into training and validation: add files or --val");
+        return Err(TrainError::Invalid(
+            "one file cannot be split into training and validation: add files or --val".into(),
+        ));
     }
     let (train_items, val_items) = hold_out(all.items.clone(), HOLD_OUT_FRACTION, job.seed);
     let with = |items: Vec<CorpusItem>, skipped| Corpus {
@@ -409,9 +418,9 @@ pub fn fingerprint(train_set: &Dataset, val_set: &Dataset) -> String {
 
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(TrainError::io("create", dir))?;
     }
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
+    std::fs::write(&tmp, bytes).map_err(TrainError::io("write", &tmp))?;
+    std::fs::rename(&tmp, path).map_err(TrainError::io("write", path))
 }

@@ -1,5 +1,6 @@
 //! Named training recipes: every hyper-parameter of a run, recorded in the model's provenance.
 
+use crate::error::TrainError;
 use mouthpiece_perturb::AugmentSpec;
 use serde::{Deserialize, Serialize};
 
@@ -125,8 +126,13 @@ impl Recipe {
     }
 
     /// Checks that the values can train anything.
-    pub fn validate(&self) -> Result<(), String> {
-        let fail = |what: &str| Err(format!("recipe {:?}: {what}", self.name));
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let fail = |what: &str| {
+            Err(TrainError::Invalid(format!(
+                "recipe {:?}: {what}",
+                self.name
+            )))
+        };
         if self.hidden == 0 || self.batch_size == 0 || self.max_epochs == 0 {
             return fail("hidden, batch_size and max_epochs must be positive");
         }

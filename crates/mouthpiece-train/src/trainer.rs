@@ -8,7 +8,6 @@
 
 use std::time::Instant;
 
-use anyhow::{bail, Result};
 use candle_core::{Device, Tensor};
 use mouthpiece_core::model::LstmWeights;
 use serde::{Deserialize, Serialize};
@@ -18,6 +17,7 @@ use crate::average::WeightAverage;
 use crate::batch::{build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment};
 use crate::copies::choose_copies;
 use crate::dataset::{Dataset, NormStats};
+use crate::error::{Result, TrainError};
 use crate::network::{mouth_class_cross_entropy, weighted_cross_entropy, Network};
 use crate::recipe::Recipe;
 use crate::rng::Rng;
@@ -186,7 +186,9 @@ pub fn train(
 ) -> Result<StopReason> {
     let (recipe, max_epochs) = (schedule.recipe, schedule.max_epochs);
     if train_set.utterances.is_empty() || val_set.utterances.is_empty() {
-        bail!("training needs at least one training and one validation utterance");
+        return Err(TrainError::Invalid(
+            "training needs at least one training and one validation utterance".into(),
+        ));
     }
     let train_segs = segments(train_set, recipe.chunk_steps);
     let val_segs = segments(val_set, None);

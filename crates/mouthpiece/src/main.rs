@@ -4,6 +4,7 @@
 mod commands;
 mod model_source;
 mod progress;
+mod train_progress;
 
 use std::process::ExitCode;
 

@@ -14,8 +14,8 @@ use mouthpiece_augment::output::{
     write_text, LabelFile,
 };
 use mouthpiece_augment::{
-    augment, unlabelled_items, validate, AugmentConfig, DtwFeatures, Outcome, ReferenceSpec,
-    StepPattern, Validation,
+    augment, unlabelled_items, validate, AugmentConfig, AugmentError, DtwFeatures, Outcome,
+    ReferenceSpec, StepPattern, Validation,
 };
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_io::corpus::{reference_track, scan_corpus, CorpusItem, CorpusOptions};
@@ -101,7 +101,7 @@ impl AugmentArgs {
 /// Exit code 1 when some recording could not be read (the other pairs are still done).
 pub fn run(args: AugmentArgs) -> Result<ExitCode> {
     let config = args.config()?;
-    let spec = ReferenceSpec::parse(&args.references).map_err(anyhow::Error::msg)?;
+    let spec = ReferenceSpec::parse(&args.references)?;
     let opts = CorpusOptions {
         manifest: args.manifest.clone(),
         ..CorpusOptions::default()
@@ -165,7 +165,7 @@ pub fn run(args: AugmentArgs) -> Result<ExitCode> {
 fn run_validation(items: &[CorpusItem], outcome: &Outcome, config: &AugmentConfig) -> Validation {
     let own: Vec<_> = items
         .par_iter()
-        .map(|i| Some(reference_track(i, config.fps, config.style).map_err(|e| e.to_string())))
+        .map(|i| Some(reference_track(i, config.fps, config.style).map_err(AugmentError::from)))
         .collect();
     validate(items, outcome, &own, config.min_run())
 }

@@ -8,12 +8,13 @@ use clap::Args;
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_perturb::AugmentSpec;
 use mouthpiece_train::checkpoint;
-use mouthpiece_train::progress::{format_duration, ProgressObserver};
 use mouthpiece_train::recipe::{Recipe, RECIPE_NAMES};
 use mouthpiece_train::{configure_process, StopReason, TrainJob, TrainReport};
 
+use crate::train_progress::{format_duration, ProgressObserver};
+
 /// Candle's matrix products on one thread: measured faster than two on a 2-core machine that
-/// is doing anything else (see "Speed" in the mouthpiece-train crate docs).
+/// is doing anything else (see "Performance" in the README).
 const DEFAULT_THREADS: usize = 1;
 
 #[derive(Args)]

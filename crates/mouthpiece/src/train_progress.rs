@@ -1,4 +1,4 @@
-//! A terminal [`Observer`]: an indicatif bar over the batches of the current epoch showing the
+//! The terminal observer of `mouthpiece train`: an indicatif bar over the batches of the current epoch showing the
 //! epoch, the running loss, the last validation accuracy and the time left, plus one log line
 //! per epoch (also when stderr is not a terminal, e.g. under `nohup`).
 
@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::trainer::{Best, EpochRecord, Observer};
+use mouthpiece_train::trainer::{Best, EpochRecord, Observer};
 
 /// Progress on stderr.
 pub struct ProgressObserver {
