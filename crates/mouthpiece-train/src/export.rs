@@ -1,6 +1,9 @@
 //! Trained weights to an engine [`Model`], with provenance: what recipe, data, seed and epochs
 //! made it, how well it validated, and the caveats of its labels and licences.
 
+use std::collections::HashSet;
+use std::path::{Component, Path, PathBuf};
+
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::FeatureConfig;
 use mouthpiece_core::model::LstmWeights;
@@ -89,13 +92,41 @@ pub fn provenance(run: &RunSummary<'_>) -> Map<String, Value> {
 /// The summary of a data set without the per-file lists.
 fn data_value(d: &DataSummary) -> Value {
     json!({
-        "roots": d.roots.iter().map(|r| r.display().to_string()).collect::<Vec<_>>(),
+        "roots": corpus_names(&d.roots),
         "files": d.files,
         "minutes": (d.minutes * 100.0).round() / 100.0,
         "speakers": d.speakers,
         "label_kinds": d.label_kinds,
         "rejected_files": d.rejected.len(),
     })
+}
+
+/// How the metadata names corpus folders: by their own names (`vcc2016`), with as many parent
+/// folders as tell two of them apart, never by a path of the machine that trained the model.
+pub fn corpus_names(roots: &[PathBuf]) -> Vec<String> {
+    let parts: Vec<Vec<String>> = roots.iter().map(|root| path_parts(root)).collect();
+    let name = |p: &[String], k: usize| p[p.len().saturating_sub(k)..].join("/");
+    let distinct = |k: usize| -> usize {
+        let names: HashSet<String> = parts.iter().map(|p| name(p, k)).collect();
+        names.len()
+    };
+    let wanted = parts.iter().collect::<HashSet<_>>().len();
+    let deepest = parts.iter().map(Vec::len).max().unwrap_or(0);
+    let k = (1..deepest)
+        .find(|&k| distinct(k) == wanted)
+        .unwrap_or(deepest);
+    parts.iter().map(|p| name(p, k)).collect()
+}
+
+/// The folder names of `path`, made absolute (so that `.` has a name) where it exists.
+fn path_parts(path: &Path) -> Vec<String> {
+    let full = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    full.components()
+        .filter_map(|c| match c {
+            Component::Normal(part) => Some(part.to_string_lossy().into_owned()),
+            _ => None,
+        })
+        .collect()
 }
 
 fn labels_note(train: &DataSummary, val: &DataSummary) -> Option<String> {
@@ -143,4 +174,26 @@ pub fn export_model(
         norm.std.clone(),
         weights.clone(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(roots: &[&str]) -> Vec<String> {
+        corpus_names(&roots.iter().map(PathBuf::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn corpora_are_named_by_their_folders_not_by_machine_paths() {
+        assert_eq!(names(&["/no/such/corpora/vcc2016"]), ["vcc2016"]);
+        assert_eq!(
+            names(&["/no/such/a/train", "/no/such/b/train", "/no/such/b/extra"]),
+            ["a/train", "b/train", "b/extra"]
+        );
+        assert_eq!(names(&["/x/same", "/x/same"]), ["same", "same"]);
+        let here = std::env::current_dir().unwrap();
+        let own = here.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(names(&["."]), [own]);
+    }
 }

@@ -269,7 +269,9 @@ fn describe_init(path: &Path, model: Option<&Model>) -> String {
         .and_then(|m| m.metadata().provenance.get("description"))
         .and_then(|v| v.as_str())
         .unwrap_or("no description");
-    format!("{} ({desc})", path.display())
+    // The file's name only: its folder is a path of the machine that trained the model.
+    let name = path.file_name().unwrap_or(path.as_os_str());
+    format!("{} ({desc})", name.to_string_lossy())
 }
 
 /// A fresh, fine-tuning or resumed state.

@@ -78,6 +78,7 @@ fn fixture_training_is_deterministic_and_documented() {
     let p = &model.metadata().provenance;
     assert!(p["labels"].as_str().unwrap().contains("not hand animation"));
     assert_eq!(p["data"]["files"], 4);
+    assert_eq!(p["data"]["roots"], serde_json::json!(["librivox"]));
     assert_eq!(p["recipe"]["name"], "tiny");
     assert!(p.get("licence").is_none(), "no VCC2016 data was used");
     std::fs::remove_dir_all(&dir).unwrap();

@@ -215,6 +215,28 @@ fn info_reports_latency() {
 }
 
 #[test]
+fn the_built_in_model_names_its_corpora_without_machine_paths() {
+    let out = mouthpiece(&["info", "--json"]);
+    if !out.status.success() {
+        eprintln!("skipped: no model is built into this binary");
+        return;
+    }
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let provenance = &json["metadata"]["provenance"];
+    for data in ["data", "validation_data"] {
+        let roots = provenance[data]["roots"].as_array().unwrap();
+        assert!(!roots.is_empty(), "{provenance}");
+        for root in roots {
+            let root = root.as_str().unwrap();
+            assert!(
+                !root.starts_with('/') && !root.contains(':'),
+                "{data}: {root}"
+            );
+        }
+    }
+}
+
+#[test]
 fn dat_uses_the_fps_option() {
     let tmp = tempfile::tempdir().unwrap();
     let model = seeded_model(tmp.path());
