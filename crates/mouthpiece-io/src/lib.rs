@@ -9,12 +9,9 @@
 //! Cue files carry shape *names*; checking them against a chart is left to the caller
 //! ([`cues::validate_shapes`]), so this crate reads files of any mouth chart.
 
-#[warn(missing_docs)]
 pub mod audio;
 pub mod corpus;
-#[warn(missing_docs)]
 pub mod cues;
-#[warn(missing_docs)]
 pub mod labels;
 
 pub use audio::{

@@ -37,8 +37,6 @@
 //! alone on the machine, 82 s of it loading and perturbing, and 9 min 37 s beside another
 //! training; with 200 units it took 6 min 13 s beside another training.
 
-#![warn(missing_docs)]
-
 pub mod adam;
 pub mod average;
 pub mod batch;
