@@ -24,18 +24,13 @@
 //! paper recipe's first VCC2016 epoch gives identical model bytes with `--threads 1` and `2`).
 //! A different CPU family may still differ in the last bits (gemm picks its kernels at run time).
 //!
-//! ## Speed (2-core machine shared with other builds, VCC2016 train speakers, 57 min of audio)
+//! ## Speed
 //!
-//! One epoch of the paper recipe (hidden 200, batches of 20 whole sentences): 27.5 s with
-//! candle's op-by-op autograd, 13–14 s with the fused recurrence ([`recurrence`]), a fast
-//! `tanh` and allocator reuse ([`pipeline::configure_process`]); plus about 1.5 s of validation.
-//! `--threads 2` is slower (17.5 s) whenever the second core is busy, as it is here, because
-//! gemm's threads then wait for each other at every small per-step product: the default is 1.
-//! Reproduce with `mouthpiece train … --epochs 1`, which prints the epoch time. The default
-//! recipe's whole run (256 hidden units, 200 ms pieces of the original or a perturbed copy of
-//! each recording, 17 epochs to early stopping, from an empty feature cache) took 9 min 08 s
-//! alone on the machine, 82 s of it loading and perturbing, and 9 min 37 s beside another
-//! training; with 200 units it took 6 min 13 s beside another training.
+//! Most of an epoch is the LSTM recurrence, fused into one op ([`recurrence`]) with a fast
+//! `tanh`; allocations are reused across batches ([`pipeline::configure_process`]). One thread
+//! is the default: gemm's threads wait for each other at every small per-step product, which
+//! costs more than a second thread gains whenever the other core is busy. The measured epoch
+//! and run times are in the README (sections "Performance" and "The built-in model").
 
 pub mod adam;
 pub mod average;
