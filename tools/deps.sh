@@ -11,6 +11,5 @@ for p in "${packages[@]}"; do
 done
 if [ ${#need[@]} -gt 0 ]; then
   if [ "$(id -u)" -eq 0 ]; then SUDO=""; else SUDO="sudo"; fi
-  # apt and dpkg talk on stdout even with -qq: send it to stderr, away from the quick start's cues.
-  { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq "${need[@]}"; } >&2
+  $SUDO apt-get update -qq && $SUDO apt-get install -y -qq "${need[@]}"
 fi
