@@ -3,6 +3,7 @@
 
 mod commands;
 mod progress;
+mod train_progress;
 
 use mouthpiece::model_source;
 
