@@ -15,13 +15,18 @@ use crate::model::{Lstm, LstmState, Model};
 use crate::resample::{InputResampler, ResamplerError};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
-/// Output frame rates animation tools use.
-pub const SUPPORTED_FPS: [u32; 4] = [24, 25, 30, 60];
+/// Output frame rates animation tools use (12: film animated on twos; 50: PAL fields).
+pub const SUPPORTED_FPS: [u32; 6] = [12, 24, 25, 30, 50, 60];
+
+/// [`SUPPORTED_FPS`] as a list in words, for messages.
+pub fn supported_fps_list() -> String {
+    SUPPORTED_FPS.map(|f| f.to_string()).join(", ")
+}
 
 /// How the engine is run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EngineConfig {
-    /// Output frame rate (24 by default; 25, 30 and 60 also supported).
+    /// Output frame rate (24 by default; one of [`SUPPORTED_FPS`]).
     pub fps: u32,
     /// Sample rate of the pushed audio; anything other than the model's rate is resampled.
     pub input_rate: u32,
@@ -39,7 +44,7 @@ impl Default for EngineConfig {
 /// Why an engine cannot be built.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
-    #[error("unsupported output frame rate {0} fps (supported: 24, 25, 30, 60)")]
+    #[error("unsupported output frame rate {0} fps (supported: {list})", list = supported_fps_list())]
     Fps(u32),
     #[error(transparent)]
     Features(#[from] FeatureConfigError),

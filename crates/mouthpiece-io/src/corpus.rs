@@ -35,7 +35,7 @@
 
 #![warn(missing_docs)]
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
@@ -257,6 +257,7 @@ pub fn scan_corpora(roots: &[PathBuf], opts: &CorpusOptions) -> Result<Corpus, C
         roots: roots.to_vec(),
         ..Corpus::default()
     };
+    let mut other_speakers = BTreeSet::new();
     for root in roots {
         let (found, base) = scan_root(root)?;
         let genders = find_speakers_file(&base)?;
@@ -267,16 +268,22 @@ pub fn scan_corpora(roots: &[PathBuf], opts: &CorpusOptions) -> Result<Corpus, C
                 corpus.items.push(item);
             } else {
                 corpus.filtered_out += 1;
+                other_speakers.insert(item.speaker);
             }
         }
     }
     if corpus.items.is_empty() {
-        return Err(empty_error(roots, &corpus, opts));
+        return Err(empty_error(roots, &corpus, &other_speakers));
     }
     Ok(corpus)
 }
 
-fn empty_error(roots: &[PathBuf], corpus: &Corpus, opts: &CorpusOptions) -> CorpusError {
+/// `other_speakers`: those of the labelled files the speaker filters left out.
+fn empty_error(
+    roots: &[PathBuf],
+    corpus: &Corpus,
+    other_speakers: &BTreeSet<String>,
+) -> CorpusError {
     let roots = roots
         .iter()
         .map(|r| r.display().to_string())
@@ -285,9 +292,13 @@ fn empty_error(roots: &[PathBuf], corpus: &Corpus, opts: &CorpusOptions) -> Corp
     let mut detail = String::new();
     if corpus.filtered_out > 0 {
         detail = format!(
-            " for the selected speakers ({} labelled files of other speakers; --speakers {})",
+            " for the selected speakers ({} labelled files of other speakers: {})",
             corpus.filtered_out,
-            opts.speakers.join(",")
+            other_speakers
+                .iter()
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     } else if !corpus.skipped.is_empty() {
         detail = format!(
@@ -299,9 +310,10 @@ fn empty_error(roots: &[PathBuf], corpus: &Corpus, opts: &CorpusOptions) -> Corp
     CorpusError::Empty { roots, detail }
 }
 
+/// Speaker names match whatever their case (`--speakers tf2` selects `TF2`).
 fn speaker_selected(speaker: &str, opts: &CorpusOptions) -> bool {
-    (opts.speakers.is_empty() || opts.speakers.iter().any(|s| s == speaker))
-        && !opts.exclude_speakers.iter().any(|s| s == speaker)
+    let named = |list: &[String]| list.iter().any(|s| s.eq_ignore_ascii_case(speaker));
+    (opts.speakers.is_empty() || named(&opts.speakers)) && !named(&opts.exclude_speakers)
 }
 
 /// What a walk found: (audio, labels, kind) triples and skipped audio.

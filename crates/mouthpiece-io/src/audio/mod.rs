@@ -183,10 +183,25 @@ pub fn decode_audio(bytes: &[u8], ext_hint: Option<&str>, name: &str) -> Result<
 /// Formats whose reader needs to seek (for example to find trailing metadata) may decode less
 /// reliably than from [`load_audio`] or [`decode_audio`].
 pub fn decode_reader<R: Read + Send + Sync>(
-    mut reader: R,
+    reader: R,
     ext_hint: Option<&str>,
     name: &str,
 ) -> Result<Audio, AudioError> {
+    let mut samples = Vec::new();
+    let info = stream_reader(reader, ext_hint, name, |block| {
+        samples.extend_from_slice(block)
+    })?;
+    Ok(info.with_samples(samples))
+}
+
+/// [`decode_reader`] block by block, as [`stream_audio`] does for files: memory stays the same
+/// however long the stream is.
+pub fn stream_reader<R: Read + Send + Sync>(
+    mut reader: R,
+    ext_hint: Option<&str>,
+    name: &str,
+    mut on_block: impl FnMut(&[f32]),
+) -> Result<AudioInfo, AudioError> {
     let mut head = Vec::new();
     (&mut reader)
         .take(source::HEAD_LEN as u64)
@@ -206,13 +221,7 @@ pub fn decode_reader<R: Read + Send + Sync>(
         name,
     };
     let stream = std::io::Cursor::new(head.clone()).chain(reader);
-    let mut samples = Vec::new();
-    let info = stream_source(
-        Box::new(ReadOnlySource::new(stream)),
-        &input,
-        &mut |block| samples.extend_from_slice(block),
-    )?;
-    Ok(info.with_samples(samples))
+    stream_source(Box::new(ReadOnlySource::new(stream)), &input, &mut on_block)
 }
 
 /// What is known of an input before decoding.
