@@ -132,6 +132,7 @@ fn event_round_trip(mut bytes: &[u8]) {
     let dequeued = arrival + Duration::from_micros(a as u64 * 100);
     let out = dequeued + Duration::from_micros(b as u64 * 100);
     let event = LiveEvent {
+        flushed: false,
         frame,
         time: frame as f64 / fps as f64,
         viseme,

@@ -148,6 +148,7 @@ fn event(frame: u64, fps: u32) -> Arc<LiveEvent> {
     let mut probabilities = [0.01; 12];
     probabilities[(frame % 12) as usize] = 0.89;
     Arc::new(LiveEvent {
+        flushed: false,
         frame,
         time: frame as f64 / fps as f64,
         viseme: Viseme::ALL[(frame % 12) as usize],

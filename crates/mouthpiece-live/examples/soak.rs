@@ -245,7 +245,7 @@ impl Tally {
 
 fn run(c: &Config) -> Result<bool> {
     let model = Arc::new(load_model(c.model.as_deref())?);
-    let audio = mouthpiece_live::file_source::load(&c.input)?;
+    let audio = mouthpiece_live::file_source::load(&c.input, &Default::default())?;
     if audio.samples.is_empty() {
         bail!("{} has no samples", c.input.display());
     }

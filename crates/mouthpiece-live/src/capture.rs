@@ -12,7 +12,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, Context, Result};
 use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
 use cpal::{ErrorKind, FromSample, SampleFormat, SizedSample};
 
@@ -36,6 +36,95 @@ pub struct CaptureOptions {
     pub buffer_frames: Option<u32>,
 }
 
+/// Why no capture device can be used. [`CaptureError::is_usage`] tells a refused `--device`
+/// from a machine without a usable input.
+#[derive(Debug, thiserror::Error)]
+pub enum CaptureError {
+    /// `--device NAME` matches none of the input devices.
+    #[error("no input device matches {wanted:?}; the input devices are: {}", list_or_none(.available))]
+    UnknownDevice {
+        wanted: String,
+        /// The names of the microphones (as `mouthpiece devices` lists them).
+        available: Vec<String>,
+    },
+    /// `--device NAME` matches several devices.
+    #[error("{} input devices match {wanted:?} ({}); give more of the name", .matches.len(), .matches.join(", "))]
+    AmbiguousDevice {
+        wanted: String,
+        matches: Vec<String>,
+    },
+    /// No device to capture from: none at all, or the default one cannot deliver audio.
+    #[error(
+        "no input device was found ({detail}); see `mouthpiece devices`, or play a file \
+         with --input FILE"
+    )]
+    NoInput { detail: String },
+    /// The audio system cannot list its devices.
+    #[error("cannot list audio input devices: {0}")]
+    Host(String),
+}
+
+impl CaptureError {
+    /// True when the command line named a device that is not there (a usage error), rather
+    /// than the machine lacking an input.
+    pub fn is_usage(&self) -> bool {
+        matches!(
+            self,
+            CaptureError::UnknownDevice { .. } | CaptureError::AmbiguousDevice { .. }
+        )
+    }
+}
+
+fn list_or_none(names: &[String]) -> String {
+    match names.is_empty() {
+        true => "none".to_string(),
+        false => names.join(", "),
+    }
+}
+
+/// Silences alsa-lib's own error printing on this thread (about a dozen lines of configuration
+/// noise on stderr for every enumeration on a machine without a sound card); cpal reports the
+/// errors that matter. alsa-lib's thread-local handler takes a `va_list`, so, unlike the global
+/// variadic one, it can be written in stable Rust; the `alsa` crate's own wrapper only buffers
+/// the messages.
+#[cfg(target_os = "linux")]
+pub fn quiet_audio_library() {
+    unsafe extern "C" fn ignore(
+        _file: *const std::ffi::c_char,
+        _line: std::ffi::c_int,
+        _function: *const std::ffi::c_char,
+        _err: std::ffi::c_int,
+        _fmt: *const std::ffi::c_char,
+        _args: *mut alsa_sys::__va_list_tag,
+    ) {
+    }
+    // SAFETY: installs a handler that reads none of its arguments; the previous handler
+    // (alsa-lib's default, which prints) is not needed again.
+    unsafe {
+        alsa_sys::snd_lib_error_set_local(Some(ignore));
+    }
+}
+
+/// Elsewhere the audio libraries do not print on their own.
+#[cfg(not(target_os = "linux"))]
+pub fn quiet_audio_library() {}
+
+/// ALSA's plugins that are not microphones: converters, mixers, sound servers reached another
+/// way, outputs and the null device. The devices a user picks are the cards themselves and the
+/// `default`, `sysdefault`, `pulse` and `pipewire` routes.
+fn is_microphone(id: Option<&str>, has_config: bool) -> bool {
+    let Some(id) = id else { return has_config };
+    let Some(alsa) = id.strip_prefix("alsa:") else {
+        return has_config;
+    };
+    let name = alsa.split(':').next().unwrap_or(alsa);
+    has_config
+        && matches!(
+            name,
+            "default" | "sysdefault" | "pulse" | "pipewire" | "hw" | "plughw" | "dsnoop"
+        )
+}
+
 /// One input device, for `mouthpiece devices`.
 #[derive(Debug, Clone)]
 pub struct DeviceInfo {
@@ -46,21 +135,27 @@ pub struct DeviceInfo {
     pub channels: Option<u16>,
     pub sample_format: Option<String>,
     pub is_default: bool,
+    /// A capture device a user would pick (see [`is_microphone`]); the others are ALSA
+    /// plugins, outputs and devices that offer no input configuration.
+    pub is_microphone: bool,
 }
 
-/// The input devices of the default host.
-pub fn list_input_devices() -> Result<Vec<DeviceInfo>> {
+/// The input devices of the default host, microphones or not.
+pub fn list_input_devices() -> Result<Vec<DeviceInfo>, CaptureError> {
+    quiet_audio_library();
     let host = cpal::default_host();
     let default_name = host.default_input_device().map(|d| d.to_string());
     let devices = host
         .input_devices()
-        .map_err(|e| anyhow!("cannot list audio input devices: {e}"))?;
+        .map_err(|e| CaptureError::Host(e.to_string()))?;
     Ok(devices
         .map(|d| {
             let config = d.default_input_config().ok();
             let name = d.to_string();
+            let id = d.id().ok().map(|id| id.to_string());
             DeviceInfo {
-                id: d.id().ok().map(|id| id.to_string()),
+                is_microphone: is_microphone(id.as_deref(), config.is_some()),
+                id,
                 is_default: default_name.as_deref() == Some(name.as_str()),
                 default_rate: config.as_ref().map(|c| c.sample_rate()),
                 channels: config.as_ref().map(|c| c.channels()),
@@ -73,15 +168,15 @@ pub fn list_input_devices() -> Result<Vec<DeviceInfo>> {
 
 /// Picks the device named `wanted` (its name or id exactly, else the one whose name contains
 /// it, ignoring case), or the default input device.
-fn find_device(host: &cpal::Host, wanted: Option<&str>) -> Result<cpal::Device> {
+fn find_device(host: &cpal::Host, wanted: Option<&str>) -> Result<cpal::Device, CaptureError> {
     let Some(wanted) = wanted else {
-        return host
-            .default_input_device()
-            .ok_or_else(|| anyhow!("there is no default audio input device"));
+        return host.default_input_device().ok_or(CaptureError::NoInput {
+            detail: "the audio system has no default input".into(),
+        });
     };
     let devices: Vec<cpal::Device> = host
         .input_devices()
-        .map_err(|e| anyhow!("cannot list audio input devices: {e}"))?
+        .map_err(|e| CaptureError::Host(e.to_string()))?
         .collect();
     let exact = |d: &&cpal::Device| {
         let id = d.id().map(|id| id.to_string()).unwrap_or_default();
@@ -99,21 +194,37 @@ fn find_device(host: &cpal::Host, wanted: Option<&str>) -> Result<cpal::Device> 
         .collect();
     match matches.as_slice() {
         [one] => Ok((*one).clone()),
-        [] => {
-            let names: Vec<String> = devices.iter().map(|d| d.to_string()).collect();
-            bail!(
-                "no input device matches {wanted:?} (available: {})",
-                if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(", ")
-                }
-            )
-        }
-        many => bail!(
-            "{} input devices match {wanted:?}; give more of the name",
-            many.len()
-        ),
+        [] => Err(CaptureError::UnknownDevice {
+            wanted: wanted.into(),
+            available: list_input_devices()?
+                .into_iter()
+                .filter(|d| d.is_microphone)
+                .map(|d| d.name)
+                .collect(),
+        }),
+        many => Err(CaptureError::AmbiguousDevice {
+            wanted: wanted.into(),
+            matches: many.iter().map(|d| d.to_string()).collect(),
+        }),
+    }
+}
+
+/// Checks, before a session starts, that the device exists and offers an input configuration:
+/// retrying is for a device that was there and went away, not for one that never was.
+/// Returns the device's name.
+pub fn check_device(opts: &CaptureOptions) -> Result<String, CaptureError> {
+    quiet_audio_library();
+    let host = cpal::default_host();
+    let device = find_device(&host, opts.device.as_deref())?;
+    let name = device.to_string();
+    match choose_config(&device, opts) {
+        Ok(_) => Ok(name),
+        Err(e) if opts.device.is_none() => Err(CaptureError::NoInput {
+            detail: format!("the default input, {name}, cannot capture: {e}"),
+        }),
+        Err(e) => Err(CaptureError::NoInput {
+            detail: format!("{name} cannot capture: {e}"),
+        }),
     }
 }
 
@@ -153,13 +264,10 @@ fn buffer_size(supported: &cpal::SupportedStreamConfig, frames: Option<u32>) -> 
     }
 }
 
-fn open(
-    opts: &CaptureOptions,
-    segments: &Sender<Segment>,
-    stats: &Arc<InputStats>,
-) -> Result<OpenStream> {
+fn open(opts: &CaptureOptions, segments: &Sender<Segment>, status: &Status) -> Result<OpenStream> {
+    let stats = &status.input;
     let host = cpal::default_host();
-    let device = find_device(&host, opts.device.as_deref())?;
+    let device = find_device(&host, opts.device.as_deref()).map_err(|e| anyhow!("{e}"))?;
     let name = device.to_string();
     let supported = choose_config(&device, opts)
         .map_err(|e| anyhow!("{name}: no usable input configuration: {e}"))?;
@@ -180,13 +288,13 @@ fn open(
         .play()
         .map_err(|e| anyhow!("cannot start {name}: {e}"))?;
     segments.send(reader).ok().context("the engine stopped")?;
-    eprintln!(
+    status.notes.status(format!(
         "input: {name} ({} Hz, {} channel{}, {})",
         config.sample_rate,
         config.channels,
         if config.channels == 1 { "" } else { "s" },
         supported.sample_format()
-    );
+    ));
     Ok(OpenStream {
         _stream: stream,
         lost,
@@ -258,8 +366,9 @@ pub fn supervise(
     std::thread::Builder::new()
         .name("mouthpiece-capture".into())
         .spawn(move || {
+            quiet_audio_library();
             while !stop.load(Ordering::Relaxed) {
-                match open(&opts, &segments, &status.input) {
+                match open(&opts, &segments, &status) {
                     Ok(stream) => {
                         status.set_note(None);
                         hold(&stream, &stop, &status.input);
@@ -280,7 +389,7 @@ pub fn supervise(
 
 fn report(status: &Status, problem: String) {
     let note = format!("{problem}; retrying every {} s", RETRY.as_secs());
-    eprintln!("\ninput: {note}");
+    status.notes.warn(format!("input: {note}"));
     status.set_note(Some(note));
 }
 

@@ -28,6 +28,10 @@ pub struct LiveEvent {
     /// The model's class probabilities for the frame, in viseme index order.
     pub probabilities: [f32; NUM_VISEMES],
     pub timing: Timing,
+    /// Emitted when the input ended (end of file, Ctrl-C) by feeding silence through the
+    /// lookahead: no audio was waited for, so its latency is not a live one and is neither sent
+    /// nor counted.
+    pub flushed: bool,
 }
 
 /// Sender side of the event channel.
@@ -46,11 +50,15 @@ struct WireViseme<'a> {
     viseme: &'a str,
     index: usize,
     probabilities: [f32; NUM_VISEMES],
-    latency_ms: LatencyBreakdown,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    latency_ms: Option<LatencyBreakdown>,
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    flushed: bool,
 }
 
 impl LiveEvent {
-    /// The event's JSON message, with latency measured as of `out` (just before it is sent).
+    /// The event's JSON message, with latency measured as of `out` (just before it is sent);
+    /// a flushed event says so instead.
     pub fn to_json(&self, out: Instant) -> String {
         let wire = WireViseme {
             v: SCHEMA_VERSION,
@@ -60,7 +68,8 @@ impl LiveEvent {
             viseme: self.viseme.name(),
             index: self.viseme.index(),
             probabilities: self.probabilities.map(|p| round(p as f64, 1e4) as f32),
-            latency_ms: round_breakdown(self.timing.breakdown(out)),
+            latency_ms: (!self.flushed).then(|| round_breakdown(self.timing.breakdown(out))),
+            flushed: self.flushed,
         };
         serde_json::to_string(&wire).unwrap_or_default()
     }
@@ -113,11 +122,32 @@ mod tests {
     use std::time::Duration;
 
     #[test]
+    fn a_flushed_event_is_marked_and_carries_no_latency() {
+        let t0 = Instant::now();
+        let ev = LiveEvent {
+            flushed: true,
+            frame: 3,
+            time: 0.125,
+            viseme: Viseme::REST,
+            probabilities: [0.0; NUM_VISEMES],
+            timing: Timing {
+                arrival: t0,
+                dequeued: t0,
+                algorithmic_ms: 122.5,
+            },
+        };
+        let v: serde_json::Value = serde_json::from_str(&ev.to_json(t0)).unwrap();
+        assert_eq!(v["flushed"], true);
+        assert!(v.get("latency_ms").is_none(), "{v}");
+    }
+
+    #[test]
     fn viseme_message_follows_schema_v1() {
         let t0 = Instant::now();
         let mut probabilities = [0.0; NUM_VISEMES];
         probabilities[1] = 0.912_345;
         let ev = LiveEvent {
+            flushed: false,
             frame: 12,
             time: 0.5,
             viseme: Viseme::Ah,
@@ -151,6 +181,7 @@ mod tests {
         probabilities[1] = f32::INFINITY;
         probabilities[2] = 3e38;
         let ev = LiveEvent {
+            flushed: false,
             frame: 1,
             time: 1.0 / 24.0,
             viseme: Viseme::Ah,

@@ -9,6 +9,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+
+use crate::notes::Notes;
 use mouthpiece_io::Audio;
 
 use crate::ring::{segment, InputStats, Segment};
@@ -32,12 +34,10 @@ impl Default for Playback {
     }
 }
 
-/// Decodes `path` (to 16 kHz mono), reporting its warnings on stderr.
-pub fn load(path: &Path) -> Result<Audio> {
-    let audio = mouthpiece_io::load_audio(path).context("cannot play the input file")?;
-    for w in &audio.warnings {
-        eprintln!("warning: {w}");
-    }
+/// Decodes `path` (to 16 kHz mono); its warnings go to `notes`.
+pub fn load(path: &Path, notes: &Notes) -> Result<Audio> {
+    let audio = mouthpiece_io::load_audio(path)?;
+    audio.warnings.iter().for_each(|w| notes.warn(w));
     Ok(audio)
 }
 

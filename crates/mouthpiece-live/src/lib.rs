@@ -14,12 +14,15 @@
 //! stands for, and outputs measure the end-to-end latency when they send it ([`latency`]).
 //!
 //! `mouthpiece view` ([`view`]) serves the side-by-side comparison page.
+//!
+//! The library prints nothing: warnings and status changes go to the caller's [`Notes`].
 
 pub mod capture;
 pub mod event;
 pub mod file_source;
 pub mod latency;
 pub mod mouth;
+pub mod notes;
 pub mod outputs;
 mod probe;
 pub mod ring;
@@ -31,4 +34,5 @@ pub mod web;
 
 pub use event::{LiveEvent, SCHEMA_VERSION};
 pub use file_source::Playback;
+pub use notes::{Note, Notes};
 pub use session::{run, Input, LiveOptions, LiveReport};

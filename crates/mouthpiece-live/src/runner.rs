@@ -133,17 +133,18 @@ impl Publisher {
             input_frames += n as u64;
             meter.push(&mono[..n], |l| self.status.set_level(l));
             let started = Instant::now();
-            engine.push(&mono[..n], |e| self.publish(e, &mut clock));
+            engine.push(&mono[..n], |e| self.publish(e, &mut clock, false));
             self.summary.processing += started.elapsed();
         }
         clock.dequeued = Instant::now();
-        engine.finish(|e| self.publish(e, &mut clock));
+        engine.finish(|e| self.publish(e, &mut clock, true));
         self.summary.input_seconds += input_frames as f64 / seg.rate as f64;
         self.frame_base = first_frame + input_frames * self.fps as u64 / seg.rate as u64;
         Ok(())
     }
 
-    fn publish(&mut self, e: &VisemeEvent<'_>, clock: &mut SegmentClock) {
+    /// `flushed`: the frame comes from [`LipSync::finish`], not from live audio.
+    fn publish(&mut self, e: &VisemeEvent<'_>, clock: &mut SegmentClock, flushed: bool) {
         // The reference sample: the centre of the model step the frame is drawn from (the step
         // containing the frame's centre), where the model's algorithmic latency counts from.
         let centre = e.time + 0.5 / self.fps as f64;
@@ -163,6 +164,7 @@ impl Publisher {
                 dequeued: clock.dequeued,
                 algorithmic_ms: clock.algorithmic_ms,
             },
+            flushed,
         });
         if self.lossless {
             self.wait_for_room();
@@ -170,9 +172,11 @@ impl Publisher {
         self.status.set_viseme(e.viseme);
         // An error only means nobody is listening right now.
         let _ = self.hub.send(event.clone());
-        self.status
-            .emit_latency
-            .record(event.timing.breakdown(Instant::now()));
+        if !flushed {
+            self.status
+                .emit_latency
+                .record(event.timing.breakdown(Instant::now()));
+        }
         self.summary.events += 1;
     }
 

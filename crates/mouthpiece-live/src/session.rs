@@ -17,6 +17,7 @@ use crate::capture::{self, CaptureOptions};
 use crate::event::{Hub, HUB_CAPACITY};
 use crate::file_source::{self, Playback};
 use crate::latency::LatencySummary;
+use crate::notes::Notes;
 use crate::outputs::json::JsonSink;
 use crate::outputs::osc::{OscAddresses, OscTarget};
 use crate::outputs::server::{self, ServeOptions, Server, StreamInfo};
@@ -57,6 +58,8 @@ pub struct LiveOptions {
     /// Set to stop the session (Ctrl-C sets it too when `handle_ctrl_c`).
     pub stop: Arc<AtomicBool>,
     pub handle_ctrl_c: bool,
+    /// Where warnings and changes of state go (dropped by default).
+    pub notes: Notes,
 }
 
 impl LiveOptions {
@@ -76,6 +79,7 @@ impl LiveOptions {
             on_ready: None,
             stop: Arc::new(AtomicBool::new(false)),
             handle_ctrl_c: false,
+            notes: Notes::default(),
         }
     }
 }
@@ -132,13 +136,16 @@ impl fmt::Display for LiveReport {
 /// Runs a session to its end: the end of the file, or `stop` (Ctrl-C) for a device.
 pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
     check(&opts)?;
+    if let Input::Device(capture) = &opts.input {
+        capture::check_device(capture)?;
+    }
     let audio = match &opts.input {
-        Input::File { path, .. } => Some(file_source::load(path)?),
+        Input::File { path, .. } => Some(file_source::load(path, &opts.notes)?),
         Input::Device(_) => None,
     };
     let rt = runtime()?;
     let stats = Arc::new(InputStats::default());
-    let status = Arc::new(Status::new(stats.clone()));
+    let status = Arc::new(Status::with_notes(stats.clone(), opts.notes.clone()));
     let (hub, _) = broadcast::channel(HUB_CAPACITY);
     let info = StreamInfo {
         fps: opts.fps,
@@ -150,12 +157,15 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
         ready(server.as_ref().map(|s| s.addr));
     }
     if opts.handle_ctrl_c {
-        rt.spawn(stop_on_ctrl_c(opts.stop.clone()));
+        rt.spawn(stop_on_ctrl_c(opts.stop.clone(), opts.notes.clone()));
     }
     let clients = opts.bench as usize + opts.wait_for_client as usize;
     if let (Some(s), true) = (&server, clients > 0) {
         if !opts.bench {
-            eprintln!("waiting for a WebSocket client at ws://{}/ws …", s.addr);
+            opts.notes.status(format!(
+                "waiting for a WebSocket client at ws://{}/ws …",
+                s.addr
+            ));
         }
         rt.block_on(wait_for_clients(s, clients, &opts.stop));
     }
@@ -167,7 +177,7 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
     let started = Instant::now();
     let engine = run_engine(model, &opts, audio, hub, &status)?;
     let wall = started.elapsed();
-    let probe_events = finish_outputs(&rt, server, outputs);
+    let probe_events = finish_outputs(&rt, server, outputs, &opts.notes);
     term_stop.store(true, Ordering::Relaxed);
     if let Some(t) = terminal {
         let _ = t.join();
@@ -186,8 +196,9 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
 fn check(opts: &LiveOptions) -> Result<()> {
     if !SUPPORTED_FPS.contains(&opts.fps) {
         bail!(
-            "unsupported frame rate {} fps (supported: 24, 25, 30, 60)",
-            opts.fps
+            "unsupported frame rate {} fps (supported: {})",
+            opts.fps,
+            mouthpiece_core::engine::supported_fps_list()
         );
     }
     let fast = matches!(&opts.input, Input::File { playback, .. } if !playback.realtime);
@@ -225,10 +236,10 @@ fn start_server(
     };
     let server = rt.block_on(server::start(&serve, info, hub.downgrade(), status.clone()))?;
     if opts.serve.is_some() {
-        eprintln!(
+        opts.notes.status(format!(
             "serving the OBS page at http://{0}/ and events at ws://{0}/ws",
             server.addr
-        );
+        ));
     }
     Ok(Some(server))
 }
@@ -249,15 +260,20 @@ fn start_outputs(
     let json = opts
         .json
         .take()
-        .map(|sink| json::spawn(hub.subscribe(), sink))
+        .map(|sink| json::spawn(hub.subscribe(), sink, opts.notes.clone()))
         .transpose()?;
     let mut tasks = vec![];
     if let Some(v) = opts.vts.clone() {
-        tasks.push(rt.spawn(vts::run(v, hub.subscribe())));
+        tasks.push(rt.spawn(vts::run(v, hub.subscribe(), opts.notes.clone())));
     }
     if !opts.osc.is_empty() {
         let (targets, names) = (opts.osc.clone(), opts.osc_addresses.clone());
-        tasks.push(rt.spawn(osc::run(targets, names, hub.subscribe())));
+        tasks.push(rt.spawn(osc::run(
+            targets,
+            names,
+            hub.subscribe(),
+            opts.notes.clone(),
+        )));
     }
     let probe = match (opts.bench, server) {
         (true, Some(s)) => Some(rt.spawn(probe::run(s.addr, s.token().map(str::to_owned)))),
@@ -268,10 +284,10 @@ fn start_outputs(
 
 /// The first Ctrl-C ends the session cleanly (clients get the end of the stream); a second one,
 /// should that hang, exits at once.
-async fn stop_on_ctrl_c(stop: Arc<AtomicBool>) {
+async fn stop_on_ctrl_c(stop: Arc<AtomicBool>, notes: Notes) {
     while tokio::signal::ctrl_c().await.is_ok() {
         if stop.swap(true, Ordering::Relaxed) {
-            eprintln!("\ninterrupted");
+            notes.status("interrupted");
             std::process::exit(130);
         }
     }
@@ -323,7 +339,12 @@ fn run_engine(
 }
 
 /// Lets every output see the end of the stream, then stops them. Returns the probe's count.
-fn finish_outputs(rt: &Runtime, server: Option<Server>, outputs: Outputs) -> Option<u64> {
+fn finish_outputs(
+    rt: &Runtime,
+    server: Option<Server>,
+    outputs: Outputs,
+    notes: &Notes,
+) -> Option<u64> {
     if let Some(s) = server {
         rt.block_on(s.finish(Duration::from_secs(30)));
     }
@@ -333,7 +354,7 @@ fn finish_outputs(rt: &Runtime, server: Option<Server>, outputs: Outputs) -> Opt
     rt.block_on(async {
         for task in outputs.tasks {
             match tokio::time::timeout(Duration::from_secs(5), task).await {
-                Ok(Ok(Err(e))) => eprintln!("output failed: {e:#}"),
+                Ok(Ok(Err(e))) => notes.warn(format!("an output failed: {e:#}")),
                 Ok(_) => {}
                 Err(_) => {}
             }

@@ -7,10 +7,11 @@ use std::time::Duration;
 use mouthpiece_core::Viseme;
 
 use crate::latency::LatencyStats;
+use crate::notes::Notes;
 use crate::ring::InputStats;
 
 /// Input level over the last metering window.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Level {
     /// RMS level in dBFS (−inf for digital silence, clamped to −120).
     pub rms_db: f32,
@@ -20,6 +21,18 @@ pub struct Level {
     pub clipping: bool,
     /// How long the input has been below the silence threshold.
     pub silent_for: Duration,
+}
+
+/// Before any audio has been measured the meter is empty, not full.
+impl Default for Level {
+    fn default() -> Self {
+        Level {
+            rms_db: -120.0,
+            peak: 0.0,
+            clipping: false,
+            silent_for: Duration::ZERO,
+        }
+    }
 }
 
 /// Below this RMS level the input counts as silent (a muted or unplugged microphone).
@@ -45,12 +58,20 @@ pub struct Status {
     pub emit_latency: LatencyStats,
     /// Connected WebSocket clients.
     pub clients: AtomicUsize,
+    /// Where the input and the outputs report warnings and changes of state.
+    pub notes: Notes,
 }
 
 impl Status {
+    /// A status whose notes are dropped.
     pub fn new(input: Arc<InputStats>) -> Self {
+        Status::with_notes(input, Notes::default())
+    }
+
+    pub fn with_notes(input: Arc<InputStats>, notes: Notes) -> Self {
         Status {
             input,
+            notes,
             ..Default::default()
         }
     }
@@ -157,6 +178,13 @@ impl LevelMeter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nothing_measured_is_an_empty_meter() {
+        let status = Status::default();
+        assert_eq!(status.level().rms_db, -120.0);
+        assert_eq!(status.level().peak, 0.0);
+    }
 
     #[test]
     fn meter_reports_level_clipping_and_silence() {

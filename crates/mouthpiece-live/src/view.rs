@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
+
+use crate::notes::Notes;
 use axum::extract::State;
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -27,6 +29,8 @@ pub struct ViewOptions {
     /// The chart of letter-named cue files (Rhubarb's unless told; Toon Boom's letters overlap).
     pub set: Option<VisemeSet>,
     pub mouths: Option<PathBuf>,
+    /// Where warnings about the mouth images go.
+    pub notes: Notes,
 }
 
 /// Everything the view server hands out.
@@ -45,8 +49,8 @@ impl HasMouths for ViewState {
 
 /// Reads and checks the audio and every cue file.
 pub fn prepare(opts: &ViewOptions) -> Result<ViewState> {
-    let decoded = mouthpiece_io::load_audio(&opts.audio)
-        .with_context(|| format!("cannot use {} as the audio", opts.audio.display()))?;
+    // The decoder's errors name the file.
+    let decoded = mouthpiece_io::load_audio(&opts.audio)?;
     let audio = std::fs::read(&opts.audio)
         .with_context(|| format!("cannot read {}", opts.audio.display()))?;
     let mut tracks = vec![];
@@ -56,7 +60,7 @@ pub fn prepare(opts: &ViewOptions) -> Result<ViewState> {
     let mouths = match &opts.mouths {
         Some(dir) => {
             let (m, warnings) = MouthImages::scan(dir)?;
-            warnings.iter().for_each(|w| eprintln!("warning: {w}"));
+            warnings.iter().for_each(|w| opts.notes.warn(w));
             m
         }
         None => MouthImages::default(),
@@ -232,7 +236,11 @@ pub fn run(opts: &ViewOptions) -> Result<()> {
     rt.block_on(serve(
         opts,
         state,
-        |addr| eprintln!("view: open http://{addr}/ in a browser (Ctrl-C to stop)"),
+        |addr| {
+            opts.notes.status(format!(
+                "view: open http://{addr}/ in a browser (Ctrl-C to stop)"
+            ))
+        },
         async {
             let _ = tokio::signal::ctrl_c().await;
         },

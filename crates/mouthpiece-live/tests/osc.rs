@@ -19,6 +19,7 @@ fn event(frame: u64, viseme: Viseme) -> Arc<LiveEvent> {
     let mut probabilities = [0.0; 12];
     probabilities[viseme.index()] = 1.0;
     Arc::new(LiveEvent {
+        flushed: false,
         frame,
         time: frame as f64 / 24.0,
         viseme,
@@ -71,7 +72,7 @@ fn osc_messages_arrive_decoded_in_all_three_dialects() {
     };
     let rt = tokio::runtime::Runtime::new().unwrap();
     let (hub, rx) = broadcast::channel(16);
-    let task = rt.spawn(osc::run(targets, names, rx));
+    let task = rt.spawn(osc::run(targets, names, rx, Default::default()));
     std::thread::sleep(Duration::from_millis(100));
     hub.send(event(7, Viseme::Oh)).unwrap();
     let got = receive(&socket, Duration::from_millis(800));

@@ -40,8 +40,17 @@ fn fast_file_gives_the_offline_visemes_as_json() {
         assert_eq!(line["viseme"], ev.viseme.name());
         assert_eq!(line["index"], ev.viseme.index());
         assert_eq!(line["probabilities"].as_array().unwrap().len(), 12);
-        assert!(line["latency_ms"]["algorithmic"].as_f64().unwrap() > 100.0);
+        // The last frames are flushed at the end of the file: marked, and without a latency.
+        match line["flushed"].as_bool() {
+            Some(true) => assert!(line.get("latency_ms").is_none()),
+            _ => assert!(line["latency_ms"]["algorithmic"].as_f64().unwrap() > 100.0),
+        }
     }
+    let flushed = lines.iter().filter(|l| l["flushed"] == true).count();
+    assert!(
+        (1..=12).contains(&flushed),
+        "{flushed} flushed frames (the lookahead is about 3 frames)"
+    );
     assert_eq!(report.overrun_frames, 0);
 }
 
@@ -56,8 +65,12 @@ fn realtime_file_measures_latency_at_the_websocket() {
     eprintln!("{report}");
     let ws = report.ws.expect("the benchmark client received events");
     assert_eq!(report.probe_events, Some(report.engine.events));
-    assert_eq!(ws.count as u64, report.engine.events);
+    // The frames flushed at the end of the file are not live frames: not counted.
+    let flushed = report.engine.events - ws.count as u64;
+    assert!((1..=12).contains(&flushed), "{flushed} flushed frames");
     let m = ws.mean;
+    // Audio arrives before the events drawn from it: no live frame has negative buffering.
+    assert!(m.buffering >= 0.0, "{ws}");
     assert!((m.algorithmic - model.latency_ms()).abs() < 1e-6);
     assert!((m.total - m.algorithmic - m.buffering - m.processing).abs() < 1e-6);
     // Loose bounds: the machine running the tests may be busy.

@@ -20,6 +20,7 @@ use tokio_tungstenite::tungstenite::Message;
 fn event(frame: u64) -> Arc<LiveEvent> {
     let now = Instant::now();
     Arc::new(LiveEvent {
+        flushed: false,
         frame,
         time: frame as f64 / 24.0,
         viseme: Viseme::ALL[(frame % 12) as usize],

@@ -20,6 +20,7 @@ fn view_serves_tracks_audio_and_page() {
     .unwrap();
     std::fs::write(&rhubarb, "0.00\tX\n0.35\tD\n0.95\tF\n1.40\tA\n2.00\tX\n").unwrap();
     let opts = ViewOptions {
+        notes: Default::default(),
         audio: fixture("audio/clip-16k.wav"),
         cues: vec![ch12, rhubarb],
         addr: SocketAddr::from(([127, 0, 0, 1], 0)),
@@ -74,6 +75,7 @@ fn unknown_shapes_are_reported() {
     let bad = dir.path().join("bad.tsv");
     std::fs::write(&bad, "0.00\tX\n0.50\tQ\n1.00\tX\n").unwrap();
     let opts = ViewOptions {
+        notes: Default::default(),
         audio: fixture("audio/clip-16k.wav"),
         cues: vec![bad],
         addr: SocketAddr::from(([127, 0, 0, 1], 0)),

@@ -127,6 +127,7 @@ async fn stand_in(
 fn event(frame: u64, viseme: Viseme) -> Arc<LiveEvent> {
     let now = Instant::now();
     Arc::new(LiveEvent {
+        flushed: false,
         frame,
         time: frame as f64 / 24.0,
         viseme,
@@ -156,7 +157,11 @@ fn plugin_authenticates_creates_parameters_and_injects() {
         let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
         let (hub, rx) = broadcast::channel(64);
-        let plugin = tokio::spawn(vts::run(options(addr, token_file.clone()), rx));
+        let plugin = tokio::spawn(vts::run(
+            options(addr, token_file.clone()),
+            rx,
+            Default::default(),
+        ));
 
         // Frames at 24 fps while the stand-in records; then silence to see the keep-alive.
         let feeder = tokio::spawn({
@@ -219,7 +224,11 @@ fn a_refused_token_is_replaced() {
         let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
         let (hub, rx) = broadcast::channel(64);
-        let plugin = tokio::spawn(vts::run(options(addr, token_file.clone()), rx));
+        let plugin = tokio::spawn(vts::run(
+            options(addr, token_file.clone()),
+            rx,
+            Default::default(),
+        ));
         let (stream, _) = listener.accept().await.unwrap();
         let mut ws = tokio_tungstenite::accept_async(stream).await.unwrap();
         let req = recv(&mut ws).await;

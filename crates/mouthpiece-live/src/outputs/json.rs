@@ -6,6 +6,8 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+
+use crate::notes::Notes;
 use tokio::sync::broadcast::error::RecvError;
 use tokio::sync::broadcast::Receiver;
 
@@ -16,7 +18,11 @@ pub type JsonSink = Box<dyn Write + Send>;
 
 /// Writes every event as a line, flushing each (a reader downstream wants it now). A writer
 /// that cannot keep up skips events rather than holding up the engine; the count is reported.
-pub fn spawn(mut events: Receiver<Arc<LiveEvent>>, mut out: JsonSink) -> Result<JoinHandle<u64>> {
+pub fn spawn(
+    mut events: Receiver<Arc<LiveEvent>>,
+    mut out: JsonSink,
+    notes: Notes,
+) -> Result<JoinHandle<u64>> {
     std::thread::Builder::new()
         .name("mouthpiece-json".into())
         .spawn(move || {
@@ -35,7 +41,9 @@ pub fn spawn(mut events: Receiver<Arc<LiveEvent>>, mut out: JsonSink) -> Result<
                 }
             }
             if skipped > 0 {
-                eprintln!("warning: --json skipped {skipped} events: its reader was too slow");
+                notes.warn(format!(
+                    "--json skipped {skipped} events: its reader was too slow"
+                ));
             }
             skipped
         })

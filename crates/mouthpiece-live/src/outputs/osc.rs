@@ -21,6 +21,7 @@ use tokio::sync::broadcast::Receiver;
 
 use crate::event::LiveEvent;
 use crate::mouth;
+use crate::notes::Notes;
 
 /// Which messages a target gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -177,6 +178,7 @@ pub async fn run(
     targets: Vec<OscTarget>,
     names: OscAddresses,
     mut events: Receiver<Arc<LiveEvent>>,
+    notes: Notes,
 ) -> Result<()> {
     let socket = UdpSocket::bind("0.0.0.0:0")
         .await
@@ -195,7 +197,7 @@ pub async fn run(
                 };
                 if let Err(e) = socket.send_to(&bytes, target.addr).await {
                     if !warned {
-                        eprintln!("\nOSC: cannot send to {}: {e}", target.addr);
+                        notes.warn(format!("OSC: cannot send to {}: {e}", target.addr));
                         warned = true;
                     }
                 }

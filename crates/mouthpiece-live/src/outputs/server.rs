@@ -145,7 +145,7 @@ pub async fn start(
     let mouths = match &opts.mouths {
         Some(dir) => {
             let (m, warnings) = MouthImages::scan(dir)?;
-            warnings.iter().for_each(|w| eprintln!("warning: {w}"));
+            warnings.iter().for_each(|w| status.notes.warn(w));
             m
         }
         None => MouthImages::default(),
@@ -167,13 +167,14 @@ pub async fn start(
         changed: Notify::new(),
     });
     let app = router(state.clone());
+    let notes = state.status.notes.clone();
     let (shutdown, stop) = oneshot::channel::<()>();
     let task = tokio::spawn(async move {
         let serve = axum::serve(listener, app).with_graceful_shutdown(async {
             let _ = stop.await;
         });
         if let Err(e) = serve.await {
-            eprintln!("server error: {e}");
+            notes.warn(format!("the server failed: {e}"));
         }
     });
     Ok(Server {
@@ -397,7 +398,9 @@ async fn send_events(
                     if !send_text(sink, ev.to_json(Instant::now())).await {
                         return Outcome::Gone;
                     }
-                    st.status.ws_latency.record(ev.timing.breakdown(Instant::now()));
+                    if !ev.flushed {
+                        st.status.ws_latency.record(ev.timing.breakdown(Instant::now()));
+                    }
                     if let Some(log) = log {
                         if let Ok(mut log) = log.lock() {
                             log.push((ev.frame, ev.viseme.name()));
@@ -432,7 +435,7 @@ async fn read_client(
             continue;
         };
         if let Some(displayed) = parse_report(text.as_str()) {
-            write_report(dir, id, log, &displayed);
+            write_report(dir, id, log, &displayed, &st.status.notes);
         }
     }
 }
@@ -447,7 +450,13 @@ pub fn parse_report(text: &str) -> Option<Value> {
     Some(value.get_mut("displayed").map_or(Value::Null, Value::take))
 }
 
-fn write_report(dir: &std::path::Path, id: u64, log: &SentLog, displayed: &Value) {
+fn write_report(
+    dir: &std::path::Path,
+    id: u64,
+    log: &SentLog,
+    displayed: &Value,
+    notes: &crate::notes::Notes,
+) {
     let sent: Vec<Value> = log
         .lock()
         .map(|l| {
@@ -459,6 +468,6 @@ fn write_report(dir: &std::path::Path, id: u64, log: &SentLog, displayed: &Value
     let body = json!({"client": id, "sent": sent, "displayed": displayed});
     let path = dir.join(format!("client-{id}.json"));
     if let Err(e) = std::fs::write(&path, body.to_string()) {
-        eprintln!("cannot write {}: {e}", path.display());
+        notes.warn(format!("cannot write {}: {e}", path.display()));
     }
 }

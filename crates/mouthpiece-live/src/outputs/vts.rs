@@ -23,6 +23,7 @@ use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 
 use crate::event::LiveEvent;
 use crate::mouth;
+use crate::notes::Notes;
 
 pub const DEFAULT_URL: &str = "ws://localhost:8001";
 pub const PLUGIN_NAME: &str = "Mouthpiece";
@@ -94,15 +95,19 @@ fn values(v: Viseme) -> Value {
 }
 
 /// Runs the plugin until the event stream ends, reconnecting as needed.
-pub async fn run(opts: VtsOptions, mut events: Receiver<Arc<LiveEvent>>) -> Result<()> {
+pub async fn run(
+    opts: VtsOptions,
+    mut events: Receiver<Arc<LiveEvent>>,
+    notes: Notes,
+) -> Result<()> {
     let mut delay = Duration::from_secs(1);
     // The viseme last seen, so that a reconnection picks up where the stream is.
     let mut current = Viseme::REST;
     loop {
         let started = Instant::now();
-        match session(&opts, &mut events, &mut current).await {
+        match session(&opts, &mut events, &mut current, &notes).await {
             Ok(()) => return Ok(()),
-            Err(e) => eprintln!("\nVTube Studio ({}): {e:#}; retrying", opts.url),
+            Err(e) => notes.warn(format!("VTube Studio ({}): {e:#}; retrying", opts.url)),
         }
         if started.elapsed() > Duration::from_secs(30) {
             delay = Duration::from_secs(1);
@@ -204,28 +209,31 @@ async fn session(
     opts: &VtsOptions,
     events: &mut Receiver<Arc<LiveEvent>>,
     current: &mut Viseme,
+    notes: &Notes,
 ) -> Result<()> {
     let (ws, _) = tokio_tungstenite::connect_async(opts.url.as_str())
         .await
         .context("cannot connect (is VTube Studio running, with \"Start API\" switched on?)")?;
     let mut conn = Conn { ws, next_id: 0 };
-    authenticate(&mut conn, &opts.token_file).await?;
+    authenticate(&mut conn, &opts.token_file, notes).await?;
     create_parameters(&mut conn).await?;
-    eprintln!("\nVTube Studio: connected; sending {PARAM_PREFIX}* parameters");
-    let result = inject(&mut conn, opts, events, current).await;
+    notes.status(format!(
+        "VTube Studio: connected; sending {PARAM_PREFIX}* parameters"
+    ));
+    let result = inject(&mut conn, opts, events, current, notes).await;
     let _ = conn.ws.close(None).await;
     result
 }
 
-async fn authenticate(conn: &mut Conn, token_file: &Path) -> Result<()> {
+async fn authenticate(conn: &mut Conn, token_file: &Path, notes: &Notes) -> Result<()> {
     if let Some(token) = read_token(token_file) {
         if authenticate_with(conn, &token).await? {
             return Ok(());
         }
-        eprintln!("\nVTube Studio refused the stored token (access revoked?); asking again");
+        notes.status("VTube Studio refused the stored token (access revoked?); asking again");
         let _ = std::fs::remove_file(token_file);
     }
-    eprintln!("\nVTube Studio: click \"Allow\" in VTube Studio to let Mouthpiece in");
+    notes.status("VTube Studio: click \"Allow\" in VTube Studio to let Mouthpiece in");
     let data = json!({"pluginName": PLUGIN_NAME, "pluginDeveloper": PLUGIN_DEVELOPER});
     let reply = conn
         .request("AuthenticationTokenRequest", data, TOKEN_WAIT)
@@ -236,7 +244,7 @@ async fn authenticate(conn: &mut Conn, token_file: &Path) -> Result<()> {
         .ok_or_else(|| anyhow!("VTube Studio sent no authentication token"))?
         .to_string();
     if let Err(e) = save_token(token_file, &token) {
-        eprintln!("warning: cannot store the VTube Studio token: {e:#}");
+        notes.warn(format!("cannot store the VTube Studio token: {e:#}"));
     }
     if !authenticate_with(conn, &token).await? {
         bail!("VTube Studio did not accept the token it just issued");
@@ -290,6 +298,7 @@ async fn inject(
     opts: &VtsOptions,
     events: &mut Receiver<Arc<LiveEvent>>,
     current: &mut Viseme,
+    notes: &Notes,
 ) -> Result<()> {
     let mut last_sent = Instant::now() - KEEPALIVE;
     let mut tick = tokio::time::interval(KEEPALIVE / 2);
@@ -316,7 +325,7 @@ async fn inject(
                     if let Err(e) = api_result("InjectParameterDataRequest", reply) {
                         // Errors repeat every frame: show the first few only.
                         if reported < 3 {
-                            eprintln!("\nVTube Studio: {e:#}");
+                            notes.warn(format!("VTube Studio: {e:#}"));
                             reported += 1;
                         }
                     }
