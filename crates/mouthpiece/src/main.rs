@@ -1,7 +1,10 @@
 //! `mouthpiece`: real-time lip sync for live 2D animation. The commands are thin layers over
 //! `mouthpiece-core` (the engine) and `mouthpiece-io` (files).
 
+mod address;
 mod commands;
+mod exit;
+mod fps;
 mod model_source;
 mod progress;
 
@@ -11,7 +14,7 @@ use clap::{Parser, Subcommand};
 
 /// Real-time lip sync for live 2D animation.
 #[derive(Parser)]
-#[command(name = "mouthpiece", version, about, long_about = None)]
+#[command(name = "mouthpiece", version, about, long_about = None, after_help = exit::HELP)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -39,7 +42,7 @@ enum Command {
     Plot(commands::plot::PlotArgs),
 }
 
-/// Exit codes: 0 success, 1 some input failed (the others were processed), 2 usage error.
+/// The exit codes are those of [`exit`].
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -56,8 +59,8 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("error: {err:#}");
-            ExitCode::FAILURE
+            eprintln!("error: {}", exit::message(&err));
+            exit::code_of(&err)
         }
     }
 }

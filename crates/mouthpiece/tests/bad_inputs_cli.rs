@@ -73,8 +73,10 @@ fn batch_sync_reports_every_bad_file_by_name_and_writes_the_rest() {
             match library_outcome(input) {
                 Err(msg) => {
                     failed += 1;
+                    // The library's message names the file; the line does not repeat it.
+                    assert!(msg.starts_with(&format!("{name}: ")), "{msg}");
                     assert!(
-                        err.contains(&format!("error: {name}: {msg}")),
+                        err.lines().any(|l| l == format!("error: {msg}")),
                         "{name}: expected the error {msg:?} in:\n{err}"
                     );
                     assert!(!written.exists(), "{name}: output written");
@@ -89,9 +91,17 @@ fn batch_sync_reports_every_bad_file_by_name_and_writes_the_rest() {
                         .lines()
                         .find(|l| l.starts_with(&format!("error: {name}: ")))
                         .unwrap_or_else(|| panic!("{name} not reported:\n{err}"));
-                    assert!(line.ends_with("pass --allow-incomplete to lip-sync what is there"));
+                    assert!(line.ends_with(
+                        "; nothing was written: pass --allow-incomplete to lip-sync the part \
+                         that decodes"
+                    ));
+                    // Each warning, without what the decoder would do with the partial audio.
                     for w in &warnings {
-                        assert!(line.contains(w.as_str()), "{name}: {w:?} not in {line}");
+                        let what = w
+                            .rsplit_once("; using ")
+                            .map_or(w.as_str(), |(what, _)| what);
+                        assert!(line.contains(what), "{name}: {what:?} not in {line}");
+                        assert!(!line.contains("; using "), "{line}");
                     }
                     assert!(!written.exists(), "{name}: output written");
                 }

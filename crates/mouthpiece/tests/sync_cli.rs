@@ -151,12 +151,14 @@ fn several_inputs_need_a_directory_and_distinct_stems() {
     let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
     let m = model.to_str().unwrap();
     let out = mouthpiece(&["sync", a, b, "-m", m]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("-o DIR"), "{}", stderr(&out));
     let dir = tmp.path().join("out");
     let out = mouthpiece(&["sync", a, b, "-m", m, "-o", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let clip = dir.join("clip.tsv");
     assert!(
-        stderr(&out).contains("both write clip.tsv"),
+        stderr(&out).contains(&format!("would both write {}", clip.display())),
         "{}",
         stderr(&out)
     );
@@ -178,7 +180,7 @@ fn existing_files_are_kept_without_force() {
         "-o",
     ];
     let out = mouthpiece(&[&base[..], &[target.to_str().unwrap()]].concat());
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--force"));
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious");
     let out = mouthpiece(&[&base[..], &[target.to_str().unwrap(), "--force"]].concat());

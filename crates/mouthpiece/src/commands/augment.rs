@@ -22,6 +22,10 @@ use mouthpiece_io::corpus::{reference_track, scan_corpus, CorpusItem, CorpusOpti
 use rayon::prelude::*;
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece augment corpus/ --references SF1,SM1 -o aug/    carry SF1's and SM1's tracks",
+    "mouthpiece train corpus/ aug/ -o my.safetensors            then train on both"
+))]
 pub struct AugmentArgs {
     /// Corpus folder: audio, with label files beside the references' (audio without labels
     /// can only receive); the parent folder is the speaker, the file stem the sentence (same

@@ -2,22 +2,29 @@
 //! conventions of `shared/reference/visemes.md` (the same figures as `shared/tools/score.py`),
 //! with other systems' cue files scored side by side.
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use crate::progress::progress_bar;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece_core::animator::AnimatorStyle;
+use mouthpiece_core::Model;
 use mouthpiece_eval::plot::{write_confusion12, write_confusion_class};
 use mouthpiece_eval::report::confusion_text;
 use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, System};
-use mouthpiece_io::corpus::{scan_corpora, CorpusOptions};
+use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
 use mouthpiece_perturb::Condition;
 
+use crate::exit::usage;
 use crate::model_source::{describe_source, load_model};
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece eval corpus/ --speakers TF2,SM2               the built-in model on two speakers",
+    "mouthpiece eval corpus/ -m my.safetensors --compare rhubarb/ --json"
+))]
 pub struct EvalArgs {
     /// Corpus folders (or single audio files): audio with a label file of the same name beside
     /// it (.TextGrid with a phones tier, Rhubarb .tsv/.json/.xml, Moho .dat, Papagayo .pgo).
@@ -26,7 +33,7 @@ pub struct EvalArgs {
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
-    /// Only these speakers (comma-separated, e.g. TF2,SM2).
+    /// Only these speakers (comma-separated, e.g. TF2,SM2; case does not matter).
     #[arg(long, value_delimiter = ',')]
     speakers: Vec<String>,
     /// Leave out these speakers (comma-separated).
@@ -46,8 +53,8 @@ pub struct EvalArgs {
     /// Rule-animator style of the reference tracks: default or smooth.
     #[arg(long, default_value = "default")]
     style: AnimatorStyle,
-    /// Scoring and output frame rate: 24 (the convention), 25, 30 or 60.
-    #[arg(long, default_value_t = 24)]
+    /// Scoring and output frame rate: 24 (the convention), or 12, 25, 30, 50, 60.
+    #[arg(long, default_value = "24", value_parser = crate::fps::parse_fps)]
     fps: u32,
     /// Put the engine's input through a listening condition first: white20 or babble20 (noise at
     /// that SNR in dB; babble is mixed from the other files), reverb0.6 (a room with that RT60
@@ -61,16 +68,60 @@ pub struct EvalArgs {
     /// Write confusion heat maps (PNG) and confusion.txt into this folder (created if missing).
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
-    /// No progress bar.
+    /// No progress bar and no notes (warnings are still printed).
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// The speakers a model's training or validation data held (its provenance), with the evaluated
+/// files by them: figures on those are not held-out figures.
+struct TrainingOverlap {
+    speakers: Vec<String>,
+    files: usize,
+}
+
+impl TrainingOverlap {
+    fn find(model: &Model, corpus: &Corpus) -> Option<TrainingOverlap> {
+        let provenance = &model.metadata().provenance;
+        let seen: BTreeSet<String> = ["data", "validation_data"]
+            .iter()
+            .filter_map(|key| provenance.get(*key)?.get("speakers")?.as_object())
+            .flat_map(|speakers| speakers.keys().map(|s| s.to_lowercase()))
+            .collect();
+        let overlapping: Vec<_> = corpus
+            .items
+            .iter()
+            .filter(|item| seen.contains(&item.speaker.to_lowercase()))
+            .collect();
+        let speakers: BTreeSet<String> = overlapping.iter().map(|i| i.speaker.clone()).collect();
+        (!overlapping.is_empty()).then(|| TrainingOverlap {
+            speakers: speakers.into_iter().collect(),
+            files: overlapping.len(),
+        })
+    }
+
+    fn warning(&self, total: usize) -> String {
+        format!(
+            "{} of the {total} files are by speakers the model was trained or validated on ({}, \
+             says its metadata): these figures are not held-out ones",
+            self.files,
+            self.speakers.join(", ")
+        )
+    }
+
+    fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({ "files": self.files, "speakers": self.speakers })
+    }
 }
 
 /// Exit code 1 when some file failed (the others are scored and reported).
 pub fn run(args: EvalArgs) -> Result<ExitCode> {
     for dir in &args.compare {
         if !dir.is_dir() {
-            bail!("{}: --compare folder not found", dir.display());
+            return Err(usage(format!(
+                "--compare {}: no such folder",
+                dir.display()
+            )));
         }
     }
     let corpus_opts = CorpusOptions {
@@ -89,6 +140,12 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         compare: args.compare.clone(),
         condition: args.degrade,
     };
+    let overlap = model
+        .as_ref()
+        .and_then(|m| TrainingOverlap::find(m, &corpus));
+    if let Some(overlap) = &overlap {
+        eprintln!("warning: {}", overlap.warning(corpus.items.len()));
+    }
     let progress = progress_bar(corpus.items.len(), args.quiet);
     let report = evaluate_with_progress(model.as_ref(), &corpus, &opts, &|_| progress.inc(1))?;
     progress.finish_and_clear();
@@ -96,9 +153,15 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         true => None,
         false => Some(describe_source(args.model.as_deref())),
     };
-    print_report(&report, source.as_deref(), args.degrade, args.json)?;
+    print_report(
+        &report,
+        source.as_deref(),
+        args.degrade,
+        overlap.as_ref(),
+        args.json,
+    )?;
     if let Some(dir) = &args.plots {
-        write_plots(&report, dir)?;
+        write_plots(&report, dir, args.quiet)?;
     }
     Ok(match report.has_failures() {
         true => ExitCode::FAILURE,
@@ -110,12 +173,14 @@ fn print_report(
     report: &EvalReport,
     model: Option<&str>,
     condition: Condition,
+    overlap: Option<&TrainingOverlap>,
     json: bool,
 ) -> Result<()> {
     if json {
         let mut value = report.to_json();
         value["model"] = model.into();
         value["condition"] = condition.to_string().into();
+        value["training_overlap"] = overlap.map(TrainingOverlap::to_json).into();
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         if let Some(model) = model {
@@ -131,7 +196,7 @@ fn print_report(
 
 /// Per system: the 12-set heat map (when it predicts 12-set visemes) and the mouth-class one;
 /// `confusion.txt` holds every matrix as text.
-fn write_plots(report: &EvalReport, dir: &Path) -> Result<()> {
+fn write_plots(report: &EvalReport, dir: &Path, quiet: bool) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut text = String::new();
     let mut compare = 0;
@@ -160,6 +225,8 @@ fn write_plots(report: &EvalReport, dir: &Path) -> Result<()> {
     }
     let txt = dir.join("confusion.txt");
     std::fs::write(&txt, text).with_context(|| format!("cannot write {}", txt.display()))?;
-    eprintln!("plots written to {}", dir.display());
+    if !quiet {
+        eprintln!("plots written to {}", dir.display());
+    }
     Ok(())
 }

@@ -8,15 +8,20 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece_core::filter::NOISE_FILTER_LOOKAHEAD;
+use serde_json::{Map, Value};
 
 use crate::model_source::{describe_source, load_model};
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece info                      the built-in model: data, recipe, latency, licence",
+    "mouthpiece info -m my.safetensors --json"
+))]
 pub struct InfoArgs {
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
-    /// Print JSON instead of text.
+    /// Print everything as JSON, the provenance as the model file stores it.
     #[arg(long)]
     json: bool,
 }
@@ -80,16 +85,113 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
         model.latency_ms()
     )?;
     writeln!(out, "              (delay the audio by this much, plus processing and buffering, to keep lips in sync)")?;
-    for (key, value) in &meta.provenance {
-        writeln!(
-            out,
-            "provenance:   {key}: {}",
-            value
-                .as_str()
-                .map_or_else(|| value.to_string(), str::to_string)
-        )?;
-    }
+    write_provenance(&mut out, &meta.provenance)?;
     print(&out)
+}
+
+/// The provenance as a summary: the data, the recipe, the training run, the licence. Fields
+/// this version does not know are listed as they are.
+fn write_provenance(out: &mut String, provenance: &Map<String, Value>) -> std::fmt::Result {
+    for (key, value) in provenance {
+        let label = match key.as_str() {
+            "data" => "data",
+            "validation_data" => "validation",
+            "recipe" => "recipe",
+            "training" => "training",
+            "licence" => "licence",
+            "labels" => "labels",
+            "seed" => "seed",
+            "description" => "trained by",
+            "animator_style" => "animator",
+            other => other,
+        };
+        let text = match key.as_str() {
+            "data" | "validation_data" => data_summary(value),
+            "recipe" => recipe_summary(value),
+            "training" => training_summary(value),
+            _ => words(value),
+        };
+        writeln!(out, "{:<14}{text}", format!("{label}:"))?;
+    }
+    Ok(())
+}
+
+/// `1555 files, 88.8 min; speakers SF1 (195), …; from vcc2016`.
+fn data_summary(data: &Value) -> String {
+    let mut parts = vec![format!(
+        "{} files, {} min",
+        words(&data["files"]),
+        words(&data["minutes"])
+    )];
+    if let Some(speakers) = data["speakers"].as_object() {
+        let list: Vec<String> = speakers
+            .iter()
+            .map(|(name, n)| format!("{name} ({})", words(n)))
+            .collect();
+        parts.push(format!("{} speakers: {}", list.len(), list.join(", ")));
+    }
+    if let Some(roots) = data["roots"].as_array() {
+        let names: Vec<String> = roots.iter().map(words).collect();
+        parts.push(format!("from {}", names.join(", ")));
+    }
+    parts.join("; ")
+}
+
+/// `default: hidden 256, shift 6, …; augmentation: copies 3, …`.
+fn recipe_summary(recipe: &Value) -> String {
+    let Some(fields) = recipe.as_object() else {
+        return words(recipe);
+    };
+    let mut settings = Vec::new();
+    let mut augment = None;
+    for (key, value) in fields {
+        match key.as_str() {
+            "name" => {}
+            "augment" => augment = Some(words(value)),
+            _ => settings.push(format!("{} {}", key.replace('_', " "), words(value))),
+        }
+    }
+    let mut text = format!("{}: {}", words(&recipe["name"]), settings.join(", "));
+    if let Some(augment) = augment {
+        text.push_str(&format!("; augmentation: {augment}"));
+    }
+    text
+}
+
+/// `22 epochs, the best epoch 14 (validation accuracy 73.1% at 100 Hz); stopped: early stopping`.
+fn training_summary(training: &Value) -> String {
+    let accuracy = training["best_validation_accuracy_100hz"]
+        .as_f64()
+        .map_or(String::new(), |a| {
+            format!(" (validation accuracy {:.1}% at 100 Hz)", 100.0 * a)
+        });
+    format!(
+        "{} epochs, the best epoch {}{accuracy}; stopped: {}",
+        words(&training["epochs"]),
+        words(&training["best_epoch"]),
+        words(&training["stopped"]).replace('_', " ")
+    )
+}
+
+/// A value in words: strings bare, numbers as they were written before their single-precision
+/// storage added digits (0.2, not 0.20000000298023224), lists and objects flattened.
+fn words(value: &Value) -> String {
+    match value {
+        Value::Null => "none".into(),
+        Value::String(s) => s.clone(),
+        Value::Number(n) => match (n.as_i64(), n.as_f64()) {
+            (Some(i), _) => i.to_string(),
+            (None, Some(f)) => (f as f32).to_string(),
+            _ => n.to_string(),
+        },
+        Value::Bool(b) => b.to_string(),
+        Value::Array(items) => items.iter().map(words).collect::<Vec<_>>().join("–"),
+        Value::Object(fields) => fields
+            .iter()
+            .map(|(k, v)| format!("{} {}", k.replace('_', " "), words(v)))
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
 }
 
 /// Writes to standard output, as an error rather than a panic when it is closed (`| head`).

@@ -15,11 +15,17 @@ use mouthpiece_live::outputs::access::Origin;
 use mouthpiece_live::outputs::osc::{OscAddresses, OscTarget};
 use mouthpiece_live::outputs::server::{ServeOptions, DEFAULT_ADDR};
 use mouthpiece_live::outputs::vts::{self, VtsOptions};
-use mouthpiece_live::{Input, LiveOptions, Playback};
+use mouthpiece_live::{Input, LiveOptions, Notes, Playback};
 
+use crate::address::parse_serve_addr;
 use crate::model_source::load_model;
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece live --serve                     default microphone -> http://127.0.0.1:7890/ (OBS)",
+    "mouthpiece live --device USB --vts          drive VTube Studio's mouth parameters",
+    "mouthpiece live --input talk.wav --json     a file through the same path, JSON on stdout"
+))]
 pub struct LiveArgs {
     /// Capture device (exact name, or a unique part of it; see `mouthpiece devices`).
     #[arg(long, conflicts_with = "input")]
@@ -40,8 +46,8 @@ pub struct LiveArgs {
     /// With --input: the block ("callback buffer") size in milliseconds.
     #[arg(long, default_value_t = 10, requires = "input")]
     block_ms: u64,
-    /// Output frame rate: 24, 25, 30 or 60.
-    #[arg(long, default_value_t = 24)]
+    /// Output frame rate: 12, 24, 25, 30, 50 or 60.
+    #[arg(long, default_value = "24", value_parser = crate::fps::parse_fps)]
     fps: u32,
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]
@@ -49,8 +55,10 @@ pub struct LiveArgs {
     /// Print one JSON object per viseme event on stdout (schema in docs/live.md).
     #[arg(long)]
     json: bool,
-    /// Serve the OBS page and the /ws event stream (default address 127.0.0.1:7890).
-    #[arg(long, num_args = 0..=1, default_missing_value = DEFAULT_ADDR, value_name = "ADDR")]
+    /// Serve the OBS page and the /ws event stream at PORT, HOST or HOST:PORT (default
+    /// 127.0.0.1:7890).
+    #[arg(long, num_args = 0..=1, default_missing_value = DEFAULT_ADDR, value_name = "ADDR",
+          value_parser = parse_serve_addr)]
     serve: Option<SocketAddr>,
     /// With --serve: the access token clients must give (`?token=TOKEN` in the URL, or the header
     /// `Authorization: Bearer TOKEN`); needed to serve on anything but loopback. Default:
@@ -61,7 +69,8 @@ pub struct LiveArgs {
     /// repeat for several. The server's own pages are always allowed.
     #[arg(long = "allow-origin", requires = "serve", value_name = "URL")]
     allow_origins: Vec<Origin>,
-    /// With --serve: a folder of your own mouth images (Neutral.png, Ah.png, …, W-Oo.png; PNG or SVG).
+    /// With --serve: a folder of your own mouth images, one per viseme (Neutral, Ah, D, Ee, F,
+    /// L, M, Oh, R, S, Uh, W-Oo), as PNG, SVG, JPEG or WebP (`W-Oo.png`, `w_oo.svg`).
     #[arg(long, requires = "serve", value_name = "DIR")]
     mouths: Option<PathBuf>,
     /// With --serve: start the input only when the first WebSocket client connects.
@@ -151,6 +160,12 @@ fn options(args: &LiveArgs) -> Result<LiveOptions> {
     opts.osc_addresses = osc_addresses(args)?;
     opts.bench = args.bench;
     opts.handle_ctrl_c = true;
+    // Each note on a line of its own, off the status line (which returns with `\r`).
+    let status_line = opts.status_line;
+    opts.notes = Notes::new(move |note| match status_line {
+        true => eprintln!("\n{note}"),
+        false => eprintln!("{note}"),
+    });
     Ok(opts)
 }
 

@@ -11,6 +11,10 @@ use clap::Args;
 use mouthpiece_eval::plot::{read_bar_tsv, read_series_tsv, write_bar_chart, write_chart, Chart};
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece plot runs.tsv -o runs.png --title \"12-set accuracy\"   a line per series",
+    "mouthpiece plot styles.tsv -o styles.png --bars                  grouped bars"
+))]
 pub struct PlotArgs {
     /// Tab-separated data: a header line naming the columns `series`, `x`, `y` and optionally
     /// `low`, `high` (error bar ends, e.g. min and max over seeds), then one point per line
@@ -37,6 +41,9 @@ pub struct PlotArgs {
     /// Replace an existing output file.
     #[arg(long)]
     force: bool,
+    /// Do not print what was drawn.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 pub fn run(args: PlotArgs) -> Result<ExitCode> {
@@ -80,6 +87,8 @@ pub fn run(args: PlotArgs) -> Result<ExitCode> {
         write_chart(&args.output, &chart)?;
         format!("{} series, {points} points", chart.series.len())
     };
-    eprintln!("{}: {summary}", args.output.display());
+    if !args.quiet {
+        eprintln!("{}: {summary}", args.output.display());
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -10,46 +10,76 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use mouthpiece_core::{EngineConfig, LipSync, Model, Viseme, VisemeEvent, VisemeSet};
-use mouthpiece_io::audio::stream_audio;
+use mouthpiece_io::audio::{stream_audio, stream_reader, AudioInfo};
+use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 use rayon::prelude::*;
 
+use crate::exit::usage;
+use crate::fps::parse_fps;
 use crate::model_source::load_model;
 use crate::progress::progress_bar;
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece sync dialogue.wav                       TSV cues on stdout",
+    "mouthpiece sync dialogue.wav -o dialogue.json      JSON, from the extension",
+    "mouthpiece sync scenes/ -f dat --fps 30 -o cues/   a folder, mirrored into cues/",
+    "cat take.flac | mouthpiece sync - --set rhubarb    audio on standard input"
+))]
 pub struct SyncArgs {
-    /// Audio files: WAV, FLAC, MP3 or OGG/Vorbis, any sample rate and channel count.
+    /// Audio files (WAV, FLAC, MP3, OGG/Vorbis; any rate and channel count) or folders (searched
+    /// recursively for .wav, .flac, .mp3, .ogg); `-` reads one file from standard input.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
     /// Output format: tsv, json, xml or dat (Moho switch), as Rhubarb Lip Sync writes them.
-    #[arg(short = 'f', long, default_value = "tsv")]
-    format: CueFormat,
+    /// Default: the extension of -o FILE (.tsv/.txt, .json, .xml, .dat), else tsv.
+    #[arg(short = 'f', long)]
+    format: Option<CueFormat>,
     /// Mouth chart of the output: ch12 (12 visemes), rhubarb (A–H, X) or toonboom (A–G, X).
     #[arg(long, default_value = "ch12")]
     set: VisemeSet,
-    /// Output frame rate: 24, 25, 30 or 60 (also the Moho DAT frame rate).
-    #[arg(long, default_value_t = 24)]
+    /// Output frame rate (also the Moho DAT frame rate): 12, 24, 25, 30, 50 or 60.
+    #[arg(long, default_value = "24", value_parser = parse_fps)]
     fps: u32,
-    /// Write Moho DAT shapes with Preston Blair names (rest, MBP, etc, …) instead of letters.
+    /// Write Moho DAT shapes with Preston Blair names (rest, MBP, etc, …) instead of letters;
+    /// needs -f dat and a letter chart (--set rhubarb or toonboom).
     #[arg(long)]
     dat_preston_blair: bool,
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
-    /// Output file (one input) or directory (created if missing; required for several inputs).
+    /// Output file (one input; `-` is standard output) or folder (created if missing; needed
+    /// for several inputs or a folder, whose tree it mirrors).
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
     /// Overwrite existing output files.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "skip_existing")]
     force: bool,
+    /// Leave inputs whose output file exists alone (for re-running a batch).
+    #[arg(long)]
+    skip_existing: bool,
     /// Lip-sync truncated or damaged files from the audio that could be decoded (by default
     /// they fail, so a broken file is not mistaken for a finished one).
     #[arg(long)]
     allow_incomplete: bool,
-    /// No progress bar and no summary (errors are still printed).
+    /// No progress bar, summary or warnings (errors are still printed).
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// Where one input's audio comes from.
+#[derive(Clone)]
+enum Source {
+    Stdin,
+    File(PathBuf),
+}
+
+/// One input: its audio and its output path below an output folder, without the extension
+/// (its stem, or its path below the folder given as input).
+struct Input {
+    source: Source,
+    relative: PathBuf,
 }
 
 /// Where one input's cues go.
@@ -58,34 +88,39 @@ enum Target {
     File(PathBuf),
 }
 
+/// The name messages and the cue file's `soundFile` use for standard input.
+const STDIN_NAME: &str = "-";
+
 pub fn run(args: SyncArgs) -> Result<ExitCode> {
+    let format = output_format(&args)?;
+    check_flags(&args, format)?;
+    let inputs = expand_inputs(&args.inputs)?;
+    let targets = plan_targets(&args, format, inputs)?;
     let model = load_model(args.model.as_deref())?;
     let engine = EngineConfig {
         fps: args.fps,
         input_rate: 16_000,
     };
-    // Fail on a bad frame rate before any file is decoded.
-    mouthpiece_core::LipSync::new(&model, engine)?;
-    let targets = plan_targets(&args)?;
+    // A model the engine cannot run fails once, before any file is decoded.
+    LipSync::new(&model, engine)?;
     let started = Instant::now();
     let progress = progress_bar(targets.len(), args.quiet);
     let audio_seconds = AtomicUsize::new(0);
-    let results: Vec<(PathBuf, Result<()>)> = targets
+    let results: Vec<Result<()>> = targets
         .par_iter()
-        .map(|(input, target)| {
-            let result = sync_one(&args, &model, engine, input, target).map(|seconds| {
+        .map(|(source, target)| {
+            let result = sync_one(&args, format, &model, engine, source, target).map(|seconds| {
                 audio_seconds.fetch_add((seconds * 1000.0) as usize, Ordering::Relaxed);
             });
             progress.inc(1);
-            (input.clone(), result)
+            result
         })
         .collect();
     progress.finish_and_clear();
-    let failed: Vec<_> = results.iter().filter(|(_, r)| r.is_err()).collect();
-    for (input, result) in &failed {
-        if let Err(err) = result {
-            eprintln!("error: {}: {err:#}", input.display());
-        }
+    let failed: Vec<_> = results.iter().filter_map(|r| r.as_ref().err()).collect();
+    // Every error names its file.
+    for err in &failed {
+        eprintln!("error: {}", crate::exit::message(err));
     }
     if !args.quiet && targets.len() > 1 {
         let audio = audio_seconds.load(Ordering::Relaxed) as f64 / 1000.0;
@@ -98,63 +133,232 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
             audio / wall.max(1e-9)
         );
     }
-    Ok(if failed.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
+    Ok(match failed.is_empty() {
+        true => ExitCode::SUCCESS,
+        false => ExitCode::from(crate::exit::FAILURE),
     })
 }
 
-/// Decides every output path before anything is written, so that colliding stems and files
-/// that would be overwritten are refused up front.
-fn plan_targets(args: &SyncArgs) -> Result<Vec<(PathBuf, Target)>> {
-    let ext = args.format.extension();
-    let dir = match (&args.output, args.inputs.len()) {
-        (None, 1) => return Ok(vec![(args.inputs[0].clone(), Target::Stdout)]),
-        (None, _) => bail!("several inputs need an output directory: -o DIR"),
-        (Some(out), 1) if !out.is_dir() && !ends_with_separator(out) => {
-            check_overwrite(out, args.force)?;
-            return Ok(vec![(args.inputs[0].clone(), Target::File(out.clone()))]);
-        }
-        (Some(out), _) => out,
-    };
-    if dir.exists() && !dir.is_dir() {
-        bail!("{} exists and is not a directory", dir.display());
+/// `-f`, or what the output file's extension says; the two must agree.
+fn output_format(args: &SyncArgs) -> Result<CueFormat> {
+    let from_extension = args
+        .output
+        .as_deref()
+        .filter(|out| is_file_target(out))
+        .and_then(CueFormat::from_path);
+    match (args.format, from_extension) {
+        (Some(flag), Some(ext)) if flag != ext => Err(usage(format!(
+            "-f {flag} clashes with the output file {}, whose extension means {ext}; \
+             drop -f or name the file .{flag}",
+            args.output.as_deref().unwrap_or(Path::new("")).display()
+        ))),
+        (Some(flag), _) => Ok(flag),
+        (None, Some(ext)) => Ok(ext),
+        (None, None) => Ok(CueFormat::Tsv),
     }
-    let mut seen: HashMap<String, &Path> = HashMap::new();
-    let mut targets = Vec::with_capacity(args.inputs.len());
-    for input in &args.inputs {
-        let stem = input
-            .file_stem()
-            .with_context(|| format!("{} has no file name", input.display()))?
+}
+
+/// An `-o` that names a file rather than a folder: not an existing folder, not ending in `/`.
+fn is_file_target(out: &Path) -> bool {
+    !out.is_dir()
+        && !out
+            .as_os_str()
             .to_string_lossy()
-            .into_owned();
-        if let Some(other) = seen.insert(stem.clone(), input) {
+            .ends_with(std::path::MAIN_SEPARATOR)
+}
+
+/// Refuses flag combinations that cannot work, before any audio is decoded; warns about flags
+/// that have no effect.
+fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
+    if args.dat_preston_blair && args.set == VisemeSet::Ch12 {
+        return Err(usage(
+            "--dat-preston-blair renames the letter shapes of a Rhubarb chart: add --set rhubarb \
+             (or --set toonboom)",
+        ));
+    }
+    if args.dat_preston_blair && format != CueFormat::Dat && !args.quiet {
+        eprintln!(
+            "warning: --dat-preston-blair has no effect on {format} output (it names the shapes \
+             of Moho DAT files, -f dat)"
+        );
+    }
+    Ok(())
+}
+
+/// The inputs, folders replaced by the audio files below them (sorted, so runs are repeatable).
+fn expand_inputs(given: &[PathBuf]) -> Result<Vec<Input>> {
+    if given.iter().any(|p| p.as_os_str() == STDIN_NAME) {
+        if given.len() > 1 {
+            return Err(usage(
+                "`-` (standard input) must be the only input; sync the files in another run",
+            ));
+        }
+        return Ok(vec![Input {
+            source: Source::Stdin,
+            relative: PathBuf::from("stdin"),
+        }]);
+    }
+    let mut inputs = Vec::new();
+    for path in given {
+        if !path.is_dir() {
+            let stem = path.file_stem().map(PathBuf::from).unwrap_or_default();
+            inputs.push(Input {
+                source: Source::File(path.clone()),
+                relative: stem,
+            });
+            continue;
+        }
+        let before = inputs.len();
+        for entry in walkdir::WalkDir::new(path).sort_by_file_name() {
+            let entry =
+                entry.with_context(|| format!("cannot read the folder {}", path.display()))?;
+            if !entry.file_type().is_file() || !is_audio_name(entry.path()) {
+                continue;
+            }
+            let below = entry.path().strip_prefix(path).unwrap_or(entry.path());
+            inputs.push(Input {
+                source: Source::File(entry.path().to_path_buf()),
+                relative: below.with_extension(""),
+            });
+        }
+        if inputs.len() == before {
             bail!(
-                "{} and {} would both write {stem}.{ext}; sync them in separate runs",
-                other.display(),
-                input.display()
+                "{}: no audio files in this folder or below it (looked for .{})",
+                path.display(),
+                AUDIO_EXTENSIONS.join(", .")
             );
         }
-        let path = dir.join(format!("{stem}.{ext}"));
-        check_overwrite(&path, args.force)?;
-        targets.push((input.clone(), Target::File(path)));
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    Ok(inputs)
+}
+
+fn is_audio_name(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| AUDIO_EXTENSIONS.iter().any(|a| a.eq_ignore_ascii_case(e)))
+}
+
+/// Decides every output path before anything is written, so that colliding names and files
+/// that would be overwritten are refused (or skipped) up front, all of them named.
+fn plan_targets(
+    args: &SyncArgs,
+    format: CueFormat,
+    inputs: Vec<Input>,
+) -> Result<Vec<(Source, Target)>> {
+    let to_stdout = args.output.as_ref().is_some_and(|o| o.as_os_str() == "-");
+    let one_file = inputs.len() == 1 && args.inputs.len() == 1 && !args.inputs[0].is_dir();
+    if to_stdout && !one_file {
+        return Err(usage(
+            "-o - (standard output) takes one input file, not several",
+        ));
+    }
+    let dir = match &args.output {
+        _ if to_stdout || (one_file && args.output.is_none()) => {
+            return Ok(vec![(inputs[0].source.clone(), Target::Stdout)]);
+        }
+        None => {
+            return Err(usage(
+                "several inputs or a folder need an output folder: add -o DIR",
+            ))
+        }
+        Some(out) if one_file && is_file_target(out) => {
+            let planned = vec![(inputs[0].source.clone(), out.clone())];
+            return Ok(keep_or_refuse_existing(args, planned)?
+                .into_iter()
+                .map(|(source, path)| (source, Target::File(path)))
+                .collect());
+        }
+        Some(out) => out,
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(usage(format!(
+            "{} exists and is not a folder; several inputs need -o DIR",
+            dir.display()
+        )));
+    }
+    let mut seen: HashMap<PathBuf, &Source> = HashMap::new();
+    let mut planned = Vec::with_capacity(inputs.len());
+    for input in &inputs {
+        if input.relative.as_os_str().is_empty() {
+            bail!("{} has no file name", source_name(&input.source));
+        }
+        let path = dir.join(input.relative.with_extension(format.extension()));
+        if let Some(other) = seen.insert(path.clone(), &input.source) {
+            return Err(usage(format!(
+                "{} and {} would both write {}; sync them in separate runs",
+                source_name(other),
+                source_name(&input.source),
+                path.display()
+            )));
+        }
+        planned.push((input.source.clone(), path));
+    }
+    let planned = keep_or_refuse_existing(args, planned)?;
+    let mut targets = Vec::with_capacity(planned.len());
+    for (source, path) in planned {
+        let parent = path.parent().unwrap_or(dir);
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create the folder {}", parent.display()))?;
+        targets.push((source, Target::File(path)));
+    }
     Ok(targets)
 }
 
-fn ends_with_separator(path: &Path) -> bool {
-    path.as_os_str()
-        .to_string_lossy()
-        .ends_with(std::path::MAIN_SEPARATOR)
+/// Drops the outputs that exist with `--skip-existing`, keeps them with `--force`, and otherwise
+/// refuses the run naming every one of them.
+fn keep_or_refuse_existing(
+    args: &SyncArgs,
+    planned: Vec<(Source, PathBuf)>,
+) -> Result<Vec<(Source, PathBuf)>> {
+    if args.force {
+        return Ok(planned);
+    }
+    let (existing, new): (Vec<_>, Vec<_>) = planned.into_iter().partition(|(_, p)| p.exists());
+    if existing.is_empty() {
+        return Ok(new);
+    }
+    if args.skip_existing {
+        if !args.quiet {
+            eprintln!(
+                "note: skipping {} input{} whose output exists (--skip-existing)",
+                existing.len(),
+                if existing.len() == 1 { "" } else { "s" }
+            );
+        }
+        return Ok(new);
+    }
+    let names: Vec<String> = existing
+        .iter()
+        .map(|(_, p)| p.display().to_string())
+        .collect();
+    Err(usage(format!(
+        "{} output file{} exist{}: {}; pass --force to overwrite or --skip-existing to keep them",
+        names.len(),
+        if names.len() == 1 { "" } else { "s" },
+        if names.len() == 1 { "s" } else { "" },
+        names.join(", ")
+    )))
 }
 
-fn check_overwrite(path: &Path, force: bool) -> Result<()> {
-    if path.exists() && !force {
-        bail!("{} exists; pass --force to overwrite it", path.display());
+fn source_name(source: &Source) -> String {
+    match source {
+        Source::Stdin => STDIN_NAME.to_string(),
+        Source::File(path) => path.display().to_string(),
     }
-    Ok(())
+}
+
+/// Decodes the source block by block into `on_block`.
+fn stream_source(source: &Source, on_block: impl FnMut(&[f32])) -> Result<AudioInfo> {
+    Ok(match source {
+        Source::File(path) => stream_audio(path, on_block)?,
+        // Stdin is not seekable; symphonia reads it through a buffer.
+        Source::Stdin => stream_reader(
+            std::io::BufReader::new(std::io::stdin()),
+            None,
+            STDIN_NAME,
+            on_block,
+        )?,
+    })
 }
 
 /// Lip-syncs one file and writes its cues; returns the audio's duration in seconds.
@@ -164,19 +368,25 @@ fn check_overwrite(path: &Path, force: bool) -> Result<()> {
 /// until the whole file has decoded cleanly.
 fn sync_one(
     args: &SyncArgs,
+    format: CueFormat,
     model: &Model,
     engine: EngineConfig,
-    input: &Path,
+    source: &Source,
     target: &Target,
 ) -> Result<f64> {
     let mut lipsync = LipSync::new(model, engine)?;
     let mut cues = CueStarts::new(args.set);
     let mut on_event = |event: &VisemeEvent<'_>| cues.push(event);
-    let audio = stream_audio(input, |block| lipsync.push(block, &mut on_event))?;
+    let audio = stream_source(source, |block| lipsync.push(block, &mut on_event))?;
     if audio.incomplete && !args.allow_incomplete {
         bail!(
-            "{}; pass --allow-incomplete to lip-sync what is there",
-            audio.warnings.join("; ")
+            "{}; nothing was written: pass --allow-incomplete to lip-sync the part that decodes",
+            audio
+                .warnings
+                .iter()
+                .map(|w| without_action(w))
+                .collect::<Vec<_>>()
+                .join("; ")
         );
     }
     // Each warning names the file.
@@ -186,10 +396,13 @@ fn sync_one(
         }
     }
     lipsync.finish(&mut on_event);
-    let sound_file = input
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let sound_file = match source {
+        Source::Stdin => STDIN_NAME.to_string(),
+        Source::File(path) => path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    };
     let rest = args.set.shape(Viseme::REST);
     // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
     let starts = if audio.silent {
@@ -204,7 +417,7 @@ fn sync_one(
         rest_shape: rest,
     };
     let mut bytes = Vec::new();
-    write_cues(&track, args.format, &options, &mut bytes)?;
+    write_cues(&track, format, &options, &mut bytes)?;
     match target {
         Target::Stdout => std::io::stdout()
             .lock()
@@ -214,6 +427,14 @@ fn sync_one(
             .with_context(|| format!("cannot write {}", path.display()))?,
     }
     Ok(audio.duration_s)
+}
+
+/// A decoder warning without what the decoder does about it ("using what is there"), which is
+/// only true when the partial audio is used.
+fn without_action(warning: &str) -> &str {
+    warning
+        .rsplit_once("; using ")
+        .map_or(warning, |(what, _)| what)
 }
 
 /// Cue starts from frame events, gathered as the events come: a cue wherever the shape, in the

@@ -17,6 +17,10 @@ use mouthpiece_train::{configure_process, StopReason, TrainJob, TrainReport};
 const DEFAULT_THREADS: usize = 1;
 
 #[derive(Args)]
+#[command(after_help = crate::help!(
+    "mouthpiece train corpus/train -o my.safetensors --val-speakers TF2,SM2",
+    "mouthpiece train corpus/ -o my.safetensors --resume        continue after an interruption"
+))]
 pub struct TrainArgs {
     /// Training corpus folders (or single audio files): audio with a label file of the same name
     /// beside it (.TextGrid with a phones tier, Rhubarb .tsv/.json/.xml, Moho .dat, Papagayo .pgo).
