@@ -171,13 +171,16 @@ fn unsupported_frame_rate_is_refused() {
     let err = LipSync::new(
         &model(),
         EngineConfig {
-            fps: 12,
+            fps: 13,
             ..EngineConfig::default()
         },
     )
     .err()
     .unwrap();
-    assert!(err.to_string().contains("12 fps"));
+    assert_eq!(
+        err.to_string(),
+        "unsupported output frame rate 13 fps (supported: 12, 24, 25, 30, 50, 60)"
+    );
 }
 
 #[test]

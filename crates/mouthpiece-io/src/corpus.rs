@@ -273,7 +273,7 @@ pub fn scan_corpora(roots: &[PathBuf], opts: &CorpusOptions) -> Result<Corpus, C
         }
     }
     if corpus.items.is_empty() {
-        return Err(empty_error(roots, &corpus, &other_speakers));
+        return Err(empty_error(roots, &corpus, opts, &other_speakers));
     }
     Ok(corpus)
 }
@@ -282,6 +282,7 @@ pub fn scan_corpora(roots: &[PathBuf], opts: &CorpusOptions) -> Result<Corpus, C
 fn empty_error(
     roots: &[PathBuf],
     corpus: &Corpus,
+    opts: &CorpusOptions,
     other_speakers: &BTreeSet<String>,
 ) -> CorpusError {
     let roots = roots
@@ -292,7 +293,8 @@ fn empty_error(
     let mut detail = String::new();
     if corpus.filtered_out > 0 {
         detail = format!(
-            " for the selected speakers ({} labelled files of other speakers: {})",
+            " for the selected speakers (--speakers {}; {} labelled files of other speakers: {})",
+            opts.speakers.join(","),
             corpus.filtered_out,
             other_speakers
                 .iter()

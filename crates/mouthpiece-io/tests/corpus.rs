@@ -134,13 +134,20 @@ fn speaker_filters_include_and_exclude() {
         ..Default::default()
     };
     assert_eq!(scan_corpus(&root, &not_bb).unwrap().items.len(), 2);
+    let lower_case = CorpusOptions {
+        speakers: vec!["bb".into()],
+        ..Default::default()
+    };
+    assert_eq!(scan_corpus(&root, &lower_case).unwrap().items.len(), 3);
     let nobody = CorpusOptions {
         speakers: vec!["ZZ".into()],
         ..Default::default()
     };
     let err = scan_corpus(&root, &nobody).unwrap_err().to_string();
     assert!(
-        err.contains("selected speakers") && err.contains("ZZ"),
+        err.ends_with(
+            "for the selected speakers (--speakers ZZ; 5 labelled files of other speakers: AA, BB)"
+        ),
         "{err}"
     );
 }

@@ -395,7 +395,7 @@ fn eval_matches_speakers_whatever_the_case_and_lists_them_when_none_match() {
     let out = mouthpiece(&["eval", s(&root), "-m", s(&model), "--speakers", "nobody"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(
-        error_line(&out).ends_with("(1 labelled files of other speakers: Spk1)"),
+        error_line(&out).ends_with("(--speakers nobody; 1 labelled files of other speakers: Spk1)"),
         "{}",
         stderr(&out)
     );
