@@ -84,6 +84,7 @@ impl EvalReport {
         let mut out = String::new();
         self.write_header(&mut out);
         self.write_table(&mut out);
+        self.write_recall(&mut out);
         for (i, label) in self.system_labels().iter().enumerate() {
             let totals = self.totals(i);
             out.push('\n');
@@ -160,6 +161,34 @@ impl EvalReport {
                     t.failed.len()
                 );
             }
+        }
+    }
+
+    /// Per-viseme and per-class recall of every system, the visemes viewers miss first on top.
+    fn write_recall(&self, out: &mut String) {
+        let labels = self.system_labels();
+        let counts: Vec<Counts> = (0..self.systems.len())
+            .map(|i| self.totals(i).overall)
+            .collect();
+        let _ = write!(
+            out,
+            "\nrecall: % of the reference's frames of each viseme (class) shown as it\n{:<16}",
+            "viseme (class)"
+        );
+        for label in &labels {
+            let _ = write!(out, " {label:>11}");
+        }
+        out.push('\n');
+        let others = Viseme::ALL.into_iter().filter(|v| !CALLED_OUT.contains(v));
+        for v in CALLED_OUT.into_iter().chain(others) {
+            let name = format!("{} ({})", v.name(), v.mouth_class().name());
+            let cells: Vec<Option<f64>> = counts.iter().map(|c| c.recall12()[v.index()]).collect();
+            recall_row(out, &name, &cells);
+        }
+        for (i, class) in MouthClass::ALL.iter().enumerate() {
+            let cells: Vec<Option<f64>> =
+                counts.iter().map(|c| c.recall_mouth_class()[i]).collect();
+            recall_row(out, &format!("class {}", class.name()), &cells);
         }
     }
 
@@ -241,6 +270,18 @@ fn pct(x: Option<f64>) -> String {
     x.map_or("-".into(), |x| format!("{:.1}%", 100.0 * x))
 }
 
+/// The visemes whose misses a viewer notices first (issue 14): closed lips (B, M, P), lip-teeth
+/// (F, V) and the rounded W-Oo; the recall table lists them first.
+const CALLED_OUT: [Viseme; 3] = [Viseme::M, Viseme::F, Viseme::WOo];
+
+fn recall_row(out: &mut String, name: &str, cells: &[Option<f64>]) {
+    let _ = write!(out, "{name:<16}");
+    for &cell in cells {
+        let _ = write!(out, " {:>11}", pct(cell));
+    }
+    out.push('\n');
+}
+
 fn table_row(out: &mut String, name: &str, files: usize, frames: usize, counts: &[&Counts]) {
     let _ = write!(out, "{name:<12}{files:>6}{frames:>9}");
     for c in counts {
@@ -318,8 +359,34 @@ pub fn figures_json(counts: &Counts, fps: u32) -> Value {
         "transition_ratio": counts.transition_ratio(),
         "gt_changes_per_s": per_s(counts.ref_changes),
         "pred_changes_per_s": per_s(counts.pred_changes),
+        "recall12": recall12_json(counts),
+        "recall_mouth_class": recall_class_json(counts),
         "counts": counts,
     })
+}
+
+/// `score.py`'s `recall12`: viseme name to recall, for the visemes the reference shows; `null`
+/// without 12-set predictions.
+fn recall12_json(counts: &Counts) -> Value {
+    let recall: serde_json::Map<String, Value> = Viseme::ALL
+        .iter()
+        .zip(counts.recall12())
+        .filter_map(|(v, r)| Some((v.name().to_string(), r?.into())))
+        .collect();
+    match recall.is_empty() {
+        true => Value::Null,
+        false => recall.into(),
+    }
+}
+
+/// `score.py`'s `recall_mouth_class`: class name to recall, for the classes the reference shows.
+fn recall_class_json(counts: &Counts) -> Value {
+    MouthClass::ALL
+        .iter()
+        .zip(counts.recall_mouth_class())
+        .filter_map(|(c, r)| Some((c.name().to_string(), r?.into())))
+        .collect::<serde_json::Map<String, Value>>()
+        .into()
 }
 
 fn system_json(label: &str, system: &System, totals: &Totals, fps: u32) -> Value {

@@ -160,6 +160,19 @@ impl Counts {
         ratio(self.pred_changes, self.ref_changes)
     }
 
+    /// Per-viseme recall, in [`Viseme::ALL`] order: of the reference's frames of each viseme
+    /// (files with 12-set predictions), the share predicted as that viseme; `None` for a viseme
+    /// the reference never shows (`score.py`'s `recall12`).
+    pub fn recall12(&self) -> [Option<f64>; NUM_VISEMES] {
+        diagonal_share(&self.confusion12)
+    }
+
+    /// Per-mouth-class recall, in [`MouthClass::ALL`] order, over every prediction (`score.py`'s
+    /// `recall_mouth_class`).
+    pub fn recall_mouth_class(&self) -> [Option<f64>; NUM_CLASSES] {
+        diagonal_share(&self.confusion_class)
+    }
+
     /// Seconds of audio scored at `fps`.
     pub fn seconds(&self, fps: u32) -> f64 {
         self.frames as f64 / f64::from(fps)
@@ -172,6 +185,11 @@ fn add_matrix<const N: usize>(into: &mut [[u64; N]; N], from: &[[u64; N]; N]) {
             *x += y;
         }
     }
+}
+
+/// Each row's diagonal entry over the row's sum: the recall of a `[reference][predicted]` matrix.
+fn diagonal_share<const N: usize>(matrix: &[[u64; N]; N]) -> [Option<f64>; N] {
+    std::array::from_fn(|i| ratio(matrix[i][i], matrix[i].iter().sum()))
 }
 
 fn ratio(num: u64, den: u64) -> Option<f64> {
@@ -315,6 +333,31 @@ mod tests {
         assert_eq!((c.frames, c.correct12, c.pred_changes), (2, 2, 1));
         let c = score_tracks(&[Neutral, Neutral], &visemes(&[]));
         assert_eq!(c.correct12, 2);
+    }
+
+    #[test]
+    fn recall_is_per_reference_viseme_and_class() {
+        // M twice (once right), F once (shown as M), Ah once (shown as Uh), no W-Oo.
+        let c = score_tracks(&[M, M, F, Ah], &visemes(&[M, D, M, Uh]));
+        let recall = c.recall12();
+        assert_eq!(recall[M.index()], Some(0.5));
+        assert_eq!(recall[F.index()], Some(0.0));
+        assert_eq!(recall[Ah.index()], Some(0.0));
+        assert_eq!(recall[WOo.index()], None);
+        let class = c.recall_mouth_class();
+        assert_eq!(class[class_index(MouthClass::Closed)], Some(0.5));
+        assert_eq!(class[class_index(MouthClass::LipTeeth)], Some(0.0));
+        // Uh for Ah is the right class.
+        assert_eq!(class[class_index(MouthClass::Open)], Some(1.0));
+        assert_eq!(class[class_index(MouthClass::Round)], None);
+        // Another chart's shapes: no 12-set recall, mouth-class recall all the same.
+        let letters = Prediction::chart(VisemeSet::Rhubarb, &["A", "B", "G", "C"]).unwrap();
+        let c = score_tracks(&[M, M, F, Ah], &letters);
+        assert!(c.recall12().iter().all(Option::is_none));
+        assert_eq!(
+            c.recall_mouth_class()[class_index(MouthClass::LipTeeth)],
+            Some(1.0)
+        );
     }
 
     #[test]

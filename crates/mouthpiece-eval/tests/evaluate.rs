@@ -163,7 +163,33 @@ fn engine_and_compare_outputs_are_scored_and_problems_reported() {
         "{text}"
     );
     assert!(text.contains("12-set confusion"), "{text}");
+    let recall: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("recall:"))
+        .skip(2)
+        .map(|l| l.split("  ").next().unwrap())
+        .take(13)
+        .collect();
+    assert_eq!(
+        recall[..4],
+        [
+            "M (closed)",
+            "F (lipteeth)",
+            "W-Oo (round)",
+            "Neutral (rest)"
+        ],
+        "{text}"
+    );
+    assert_eq!(recall[12], "class rest", "{text}");
     let json = report.to_json();
+    // The exact cue file shows every reference frame as it is.
+    let exact = json["systems"][1]["overall"]["recall_mouth_class"]
+        .as_object()
+        .unwrap();
+    assert!(
+        !exact.is_empty() && exact.values().all(|r| r == 1.0),
+        "{exact:?}"
+    );
     assert_eq!(json["systems"][0]["overall"]["frames"], 96);
     assert_eq!(json["systems"][1]["overall"]["acc_mouth_class"], 1.0);
     assert_eq!(json["per_file"].as_array().unwrap().len(), 4);

@@ -127,12 +127,13 @@ fn dev_gt_dir(shared: &Path, tag: &str) -> PathBuf {
 }
 
 /// `score.py GT PRED --json`, with every figure as the text Python prints for it (`repr`, the
-/// shortest exact decimal), so the comparison below is exact.
-fn run_score_py(shared: &Path, gt: &Path, pred: &Path) -> BTreeMap<String, String> {
+/// shortest exact decimal), so the comparison below is exact; the recall maps keep their keys.
+fn run_score_py(shared: &Path, gt: &Path, pred: &Path) -> BTreeMap<String, Value> {
     const WRAP: &str = r#"
 import json, subprocess, sys
 out = subprocess.run([sys.executable] + sys.argv[1:] + ["--json"], capture_output=True, text=True, check=True).stdout
-print(json.dumps({k: repr(v) for k, v in json.loads(out).items()}))
+exact = lambda v: {a: repr(b) for a, b in v.items()} if isinstance(v, dict) else repr(v)
+print(json.dumps({k: exact(v) for k, v in json.loads(out).items()}))
 "#;
     let output = Command::new("python3")
         .arg("-c")
@@ -150,7 +151,7 @@ print(json.dumps({k: repr(v) for k, v in json.loads(out).items()}))
 }
 
 /// Every figure of score.py equals ours exactly (`None` is JSON `null` on our side).
-fn assert_agrees(what: &str, ours: &Value, py: &BTreeMap<String, String>) {
+fn assert_agrees(what: &str, ours: &Value, py: &BTreeMap<String, Value>) {
     assert_eq!(
         py["missing"], "0",
         "{what}: score.py found files without predictions"
@@ -165,14 +166,37 @@ fn assert_agrees(what: &str, ours: &Value, py: &BTreeMap<String, String>) {
         "transition_ratio",
         "gt_changes_per_s",
     ] {
-        let theirs = py[key].parse::<f64>().ok();
-        assert_eq!(
-            ours[key].as_f64(),
-            theirs,
-            "{what}: {key} (score.py {})",
-            py[key]
-        );
+        assert_same_figure(&format!("{what}: {key}"), &ours[key], &py[key]);
     }
+    for key in ["recall12", "recall_mouth_class"] {
+        let what = format!("{what}: {key}");
+        match py[key].as_object() {
+            None => assert_same_figure(&what, &ours[key], &py[key]),
+            Some(theirs) => {
+                let ours = ours[key]
+                    .as_object()
+                    .unwrap_or_else(|| panic!("{what}: null"));
+                let keys =
+                    |m: &serde_json::Map<String, Value>| m.keys().cloned().collect::<Vec<_>>();
+                assert_eq!(keys(ours), keys(theirs), "{what}: keys");
+                for (name, figure) in theirs {
+                    assert_same_figure(&format!("{what} {name}"), &ours[name], figure);
+                }
+            }
+        }
+    }
+}
+
+/// Our figure (a number or `null`) against score.py's `repr` of it (a number or `None`).
+fn assert_same_figure(what: &str, ours: &Value, py_repr: &Value) {
+    let py_repr = py_repr
+        .as_str()
+        .unwrap_or_else(|| panic!("{what}: {py_repr}"));
+    assert_eq!(
+        ours.as_f64(),
+        py_repr.parse::<f64>().ok(),
+        "{what} (score.py {py_repr})"
+    );
 }
 
 #[test]
@@ -258,6 +282,10 @@ fn twelve_set_cue_files_match_score_py() {
     eprintln!("ch12: score.py {py:?}");
     assert_agrees("ch12", ours, &py);
     assert!(ours["acc12"].as_f64().unwrap() < 1.0);
+    // Every Ee is shown as S; the others lose only what the two frames' delay costs them.
+    assert_eq!(ours["recall12"]["Ee"].as_f64(), Some(0.0));
+    let m = ours["recall12"]["M"].as_f64().unwrap();
+    assert!(m > 0.0 && m < 1.0, "M recall {m}");
     let _ = std::fs::remove_dir_all(&pred);
     let _ = std::fs::remove_dir_all(&gt);
 }
