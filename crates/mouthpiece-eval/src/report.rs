@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use mouthpiece_core::{MouthClass, Viseme};
+use mouthpiece_core::{MouthClass, Viseme, NUM_VISEMES};
 use serde_json::{json, Value};
 
 use crate::score::Counts;
@@ -179,8 +179,10 @@ impl EvalReport {
             let _ = write!(out, " {label:>11}");
         }
         out.push('\n');
-        let others = Viseme::ALL.into_iter().filter(|v| !CALLED_OUT.contains(v));
-        for v in CALLED_OUT.into_iter().chain(others) {
+        // Other charts' shapes have mouth classes only.
+        let twelve_set = counts.iter().any(|c| c.frames12 > 0);
+        let visemes: &[Viseme] = if twelve_set { &RECALL_ORDER } else { &[] };
+        for &v in visemes {
             let name = format!("{} ({})", v.name(), v.mouth_class().name());
             let cells: Vec<Option<f64>> = counts.iter().map(|c| c.recall12()[v.index()]).collect();
             recall_row(out, &name, &cells);
@@ -270,9 +272,12 @@ fn pct(x: Option<f64>) -> String {
     x.map_or("-".into(), |x| format!("{:.1}%", 100.0 * x))
 }
 
-/// The visemes whose misses a viewer notices first (issue 14): closed lips (B, M, P), lip-teeth
-/// (F, V) and the rounded W-Oo; the recall table lists them first.
-const CALLED_OUT: [Viseme; 3] = [Viseme::M, Viseme::F, Viseme::WOo];
+/// The recall table's order: first the visemes whose misses a viewer notices first (issue 14),
+/// closed lips (B, M, P), lip-teeth (F, V) and the rounded W-Oo; then the others in model order.
+const RECALL_ORDER: [Viseme; NUM_VISEMES] = {
+    use Viseme::*;
+    [M, F, WOo, Neutral, Ah, D, Ee, L, Oh, R, S, Uh]
+};
 
 fn recall_row(out: &mut String, name: &str, cells: &[Option<f64>]) {
     let _ = write!(out, "{name:<16}");
@@ -440,4 +445,16 @@ fn file_json(file: &FileEval, labels: &[String], fps: u32) -> Value {
         "systems": outcomes,
         "warnings": file.warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_recall_table_lists_every_viseme_once() {
+        let mut order = RECALL_ORDER;
+        order.sort();
+        assert_eq!(order, Viseme::ALL);
+    }
 }
