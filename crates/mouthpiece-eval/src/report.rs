@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use mouthpiece_plot::{write_heat_map, PlotError};
 
-use mouthpiece_core::{MouthClass, Viseme};
+use mouthpiece_core::{MouthClass, Viseme, NUM_VISEMES};
 use serde_json::{json, Value};
 
 use crate::score::Counts;
@@ -98,6 +98,7 @@ impl EvalReport {
         let mut out = String::new();
         self.write_header(&mut out);
         self.write_table(&mut out);
+        self.write_recall(&mut out);
         for (i, label) in self.system_labels().iter().enumerate() {
             let totals = self.totals(i);
             out.push('\n');
@@ -174,6 +175,36 @@ impl EvalReport {
                     t.failed.len()
                 );
             }
+        }
+    }
+
+    /// Per-viseme and per-class recall of every system, the visemes viewers miss first on top.
+    fn write_recall(&self, out: &mut String) {
+        let labels = self.system_labels();
+        let counts: Vec<Counts> = (0..self.systems.len())
+            .map(|i| self.totals(i).overall)
+            .collect();
+        let _ = write!(
+            out,
+            "\nrecall: % of the reference's frames of each viseme (class) shown as it\n{:<16}",
+            "viseme (class)"
+        );
+        for label in &labels {
+            let _ = write!(out, " {label:>11}");
+        }
+        out.push('\n');
+        // Other charts' shapes have mouth classes only.
+        let twelve_set = counts.iter().any(|c| c.frames12 > 0);
+        let visemes: &[Viseme] = if twelve_set { &RECALL_ORDER } else { &[] };
+        for &v in visemes {
+            let name = format!("{} ({})", v.name(), v.mouth_class().name());
+            let cells: Vec<Option<f64>> = counts.iter().map(|c| c.recall12()[v.index()]).collect();
+            recall_row(out, &name, &cells);
+        }
+        for (i, class) in MouthClass::ALL.iter().enumerate() {
+            let cells: Vec<Option<f64>> =
+                counts.iter().map(|c| c.recall_mouth_class()[i]).collect();
+            recall_row(out, &format!("class {}", class.name()), &cells);
         }
     }
 
@@ -255,6 +286,21 @@ fn pct(x: Option<f64>) -> String {
     x.map_or("-".into(), |x| format!("{:.1}%", 100.0 * x))
 }
 
+/// The recall table's order: first the visemes whose misses a viewer notices first (issue 14),
+/// closed lips (B, M, P), lip-teeth (F, V) and the rounded W-Oo; then the others in model order.
+const RECALL_ORDER: [Viseme; NUM_VISEMES] = {
+    use Viseme::*;
+    [M, F, WOo, Neutral, Ah, D, Ee, L, Oh, R, S, Uh]
+};
+
+fn recall_row(out: &mut String, name: &str, cells: &[Option<f64>]) {
+    let _ = write!(out, "{name:<16}");
+    for &cell in cells {
+        let _ = write!(out, " {:>11}", pct(cell));
+    }
+    out.push('\n');
+}
+
 fn table_row(out: &mut String, name: &str, files: usize, frames: usize, counts: &[&Counts]) {
     let _ = write!(out, "{name:<12}{files:>6}{frames:>9}");
     for c in counts {
@@ -332,8 +378,34 @@ pub fn figures_json(counts: &Counts, fps: u32) -> Value {
         "transition_ratio": counts.transition_ratio(),
         "gt_changes_per_s": per_s(counts.ref_changes),
         "pred_changes_per_s": per_s(counts.pred_changes),
+        "recall12": recall12_json(counts),
+        "recall_mouth_class": recall_class_json(counts),
         "counts": counts,
     })
+}
+
+/// `score.py`'s `recall12`: viseme name to recall, for the visemes the reference shows; `null`
+/// without 12-set predictions.
+fn recall12_json(counts: &Counts) -> Value {
+    let recall: serde_json::Map<String, Value> = Viseme::ALL
+        .iter()
+        .zip(counts.recall12())
+        .filter_map(|(v, r)| Some((v.name().to_string(), r?.into())))
+        .collect();
+    match recall.is_empty() {
+        true => Value::Null,
+        false => recall.into(),
+    }
+}
+
+/// `score.py`'s `recall_mouth_class`: class name to recall, for the classes the reference shows.
+fn recall_class_json(counts: &Counts) -> Value {
+    MouthClass::ALL
+        .iter()
+        .zip(counts.recall_mouth_class())
+        .filter_map(|(c, r)| Some((c.name().to_string(), r?.into())))
+        .collect::<serde_json::Map<String, Value>>()
+        .into()
 }
 
 fn system_json(label: &str, system: &System, totals: &Totals, fps: u32) -> Value {
@@ -387,4 +459,16 @@ fn file_json(file: &FileEval, labels: &[String], fps: u32) -> Value {
         "systems": outcomes,
         "warnings": file.warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_recall_table_lists_every_viseme_once() {
+        let mut order = RECALL_ORDER;
+        order.sort();
+        assert_eq!(order, Viseme::ALL);
+    }
 }
