@@ -120,8 +120,8 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
     let (tmp, model) = with_seeded_model();
     let input = clip();
     let input_arg = input.to_str().unwrap();
-    // The full animation, at each engine rate a DAT option asks for (12 and 50 fps DAT are
-    // made from the 24 fps animation).
+    // The full animation, at each engine rate a DAT option asks for (15 fps DAT is made from
+    // the 24 fps animation: the engine has no 15 fps).
     let full = |fps: &str| {
         let s = mouthpiece(&[
             "sync",
@@ -138,7 +138,7 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
         assert!(s.status.success(), "{}", stderr(&s));
         read_cues(&text(&s.stdout), CueFormat::Json, "sync").unwrap()
     };
-    let (at24, at30) = (full("24"), full("30"));
+    let (at12, at24, at30, at50) = (full("12"), full("24"), full("30"), full("50"));
     for extended in EXTENDED {
         for (format, dat_rate, preston, animation) in [
             (CueFormat::Tsv, 24, false, &at24),
@@ -146,8 +146,9 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
             (CueFormat::Xml, 24, false, &at24),
             (CueFormat::Dat, 24, false, &at24),
             (CueFormat::Dat, 30, true, &at30),
-            (CueFormat::Dat, 50, false, &at24),
-            (CueFormat::Dat, 12, true, &at24),
+            (CueFormat::Dat, 50, false, &at50),
+            (CueFormat::Dat, 12, true, &at12),
+            (CueFormat::Dat, 15, false, &at24),
         ] {
             let mut expected = CueTrack {
                 sound_file: input_arg.into(),

@@ -3,6 +3,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use mouthpiece_core::engine::supported_fps_list;
 use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, VisemeEvent};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
@@ -31,8 +32,9 @@ fn engine(
     if settings.format == CueFormat::Dat && dat_fps != 24 {
         match LipSync::new(model, config(dat_fps)) {
             Err(EngineError::Fps(fps)) => log.warn(format!(
-                "the engine animates at 24, 25, 30 or 60 fps; the {fps} fps DAT frames are \
-                 taken from a 24 fps animation"
+                "the engine animates at {} fps; the {fps} fps DAT frames are taken from a 24 \
+                 fps animation",
+                supported_fps_list()
             )),
             made => return made.map_err(|e| e.to_string()),
         }
