@@ -28,8 +28,8 @@ const OPTIONS: &str = "\
         The export format (default tsv), byte-compatible with Rhubarb's.
 --datFrameRate <number>
         Only for dat exporter: the desired frame rate, 1 to 100 (default 24; Rhubarb
-        accepts 24 to 100). At 12, 24, 25, 30, 50 and 60 fps the animation is made at that
-        rate; at others it is made at 24 fps and numbered at the rate asked for.
+        accepts 24 to 100). At a rate `mouthpiece sync --fps` accepts, the animation is made
+        at that rate; at others it is made at 24 fps and numbered at the rate asked for.
 --datUsePrestonBlair
         Only for dat exporter: uses the Preston Blair mouth shape names.
 -d <string>, --dialogFile <string>
