@@ -61,6 +61,31 @@ const CONSONANTS: &[(&str, Viseme)] = &[
     ("TH", Viseme::D),
 ];
 
+/// The output classes of a phone model (the transcript aligner's acoustic model): silence
+/// first, then CMUdict's 39 ARPAbet phones without stress, in CMUdict's order.
+pub const PHONE_CLASSES: [&str; 40] = [
+    "sil", "AA", "AE", "AH", "AO", "AW", "AY", "B", "CH", "D", "DH", "EH", "ER", "EY", "F", "G",
+    "HH", "IH", "IY", "JH", "K", "L", "M", "N", "NG", "OW", "OY", "P", "R", "S", "SH", "T", "TH",
+    "UH", "UW", "V", "W", "Y", "Z", "ZH",
+];
+
+/// The index in [`PHONE_CLASSES`] of a phone label: stress digits and case are ignored, silence
+/// marks (empty, `sil`, `sp`, `spn`, `<sil>`) are class 0.
+pub fn phone_class(label: &str) -> Result<usize, UnknownPhone> {
+    let label = label.trim();
+    if is_silence(label) {
+        return Ok(0);
+    }
+    let base = label
+        .trim_end_matches(|c: char| c.is_ascii_digit())
+        .to_ascii_uppercase();
+    PHONE_CLASSES[1..]
+        .iter()
+        .position(|p| *p == base)
+        .map(|i| i + 1)
+        .ok_or_else(|| UnknownPhone(label.to_string()))
+}
+
 fn is_silence(label: &str) -> bool {
     matches!(
         label.to_ascii_lowercase().as_str(),
@@ -156,6 +181,21 @@ mod tests {
         let v = phone_sequence_visemes(&["HH", "IY1", "HH", "T", "HH", "HH", "OW0", "HH"]).unwrap();
         let names: Vec<_> = v.iter().map(|v| v.name()).collect();
         assert_eq!(names, ["Ee", "Ee", "Uh", "D", "Oh", "Oh", "Oh", "Uh"]);
+    }
+
+    /// Every class has a viseme, and labels find their class whatever their stress and case.
+    #[test]
+    fn phone_classes_cover_the_table() {
+        for (i, p) in PHONE_CLASSES.iter().enumerate() {
+            assert!(phone_viseme(p).is_ok(), "{p}");
+            assert_eq!(phone_class(p).unwrap(), i);
+        }
+        for (i, p) in PHONE_CLASSES.iter().enumerate().skip(1) {
+            assert_eq!(phone_class(&format!("{}2", p.to_lowercase())).unwrap(), i);
+        }
+        assert_eq!(phone_class("").unwrap(), 0);
+        assert_eq!(phone_class("spn").unwrap(), 0);
+        assert!(phone_class("QX").is_err());
     }
 
     #[test]
