@@ -1,17 +1,27 @@
-//! Embeds the default model when `models/default.safetensors` exists at build time.
+//! Embeds the built-in models that exist at build time: `models/default.safetensors` (visemes)
+//! and `models/phones.safetensors` (the transcript aligner's phone model).
 
 use std::path::PathBuf;
 
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    let model = manifest.join("../../models/default.safetensors");
-    println!("cargo:rerun-if-changed={}", model.display());
-    println!("cargo::rustc-check-cfg=cfg(builtin_model)");
-    if model.exists() {
-        println!("cargo:rustc-cfg=builtin_model");
-        println!(
-            "cargo:rustc-env=MOUTHPIECE_BUILTIN_MODEL={}",
-            model.canonicalize().unwrap().display()
-        );
+    for (file, cfg, env) in [
+        ("default", "builtin_model", "MOUTHPIECE_BUILTIN_MODEL"),
+        (
+            "phones",
+            "builtin_phone_model",
+            "MOUTHPIECE_BUILTIN_PHONE_MODEL",
+        ),
+    ] {
+        let model = manifest.join(format!("../../models/{file}.safetensors"));
+        println!("cargo:rerun-if-changed={}", model.display());
+        println!("cargo::rustc-check-cfg=cfg({cfg})");
+        if model.exists() {
+            println!("cargo:rustc-cfg={cfg}");
+            println!(
+                "cargo:rustc-env={env}={}",
+                model.canonicalize().unwrap().display()
+            );
+        }
     }
 }

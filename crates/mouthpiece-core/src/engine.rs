@@ -11,7 +11,7 @@ use crate::decision::decide;
 use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
 use crate::model::lstm::softmax;
-use crate::model::{Lstm, LstmState, Model};
+use crate::model::{Lstm, LstmState, Model, ModelOutputs};
 use crate::resample::{BlockResampler, ResampleError, MIN_BLOCK};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
@@ -50,6 +50,8 @@ pub enum EngineError {
     Features(#[from] FeatureConfigError),
     #[error(transparent)]
     Resampler(#[from] ResampleError),
+    #[error("this is a phone model (the transcript aligner's), not a viseme model: it cannot drive the engine")]
+    PhoneModel,
 }
 
 /// One output frame.
@@ -121,6 +123,9 @@ impl LipSync {
     pub fn new(model: &Model, config: EngineConfig) -> Result<Self, EngineError> {
         if !SUPPORTED_FPS.contains(&config.fps) {
             return Err(EngineError::Fps(config.fps));
+        }
+        if model.outputs() != ModelOutputs::Visemes {
+            return Err(EngineError::PhoneModel);
         }
         let features = &model.metadata().features;
         // The block the file path uses too, so a microphone gives the samples a file would.

@@ -51,6 +51,7 @@ pub mod features;
 pub mod filter;
 pub mod model;
 pub mod phones;
+pub mod posteriors;
 pub mod resample;
 pub mod viseme;
 
@@ -59,6 +60,6 @@ pub use features::{
     extract_features, ConditionerConfig, FeatureConfig, FeatureConfigError, FeatureExtractor,
     FeatureMatrix, InputConditioner, SAMPLE_RATE,
 };
-pub use model::{Model, ModelError, ModelMetadata};
+pub use model::{Model, ModelError, ModelMetadata, ModelOutputs};
 pub use resample::{BlockResampler, ResampleError};
 pub use viseme::{MouthClass, Viseme, VisemeSet, NUM_VISEMES};

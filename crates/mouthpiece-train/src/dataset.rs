@@ -8,12 +8,14 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use mouthpiece_core::animator::AnimatorStyle;
+use mouthpiece_core::animator::{AnimatorStyle, PhoneInterval};
 use mouthpiece_core::features::{
     extract_warped_features, FeatureConfig, FeatureMatrix, VocalTractWarp,
 };
+use mouthpiece_core::phones::phone_class;
+use mouthpiece_core::ModelOutputs;
 use mouthpiece_io::audio::decode_audio;
-use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem};
+use mouthpiece_io::corpus::{read_phones, reference_track, Corpus, CorpusItem, LabelKind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -190,6 +192,8 @@ pub struct LoadOptions<'a> {
     pub features: FeatureConfig,
     /// Rule-animator style for phone labels.
     pub style: AnimatorStyle,
+    /// The targets: viseme indices of the reference track, or phone classes.
+    pub outputs: ModelOutputs,
     /// Where features are cached, if anywhere.
     pub cache: Option<&'a FeatureCache>,
 }
@@ -266,11 +270,14 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, String
     };
     let steps = features.frames.saturating_sub(TAIL_FRAMES);
     check_durations(steps, track.frames.len(), item)?;
-    let labels = track
-        .upsample_to_steps(steps)
-        .iter()
-        .map(|v| v.index() as u8)
-        .collect();
+    let labels = match opts.outputs {
+        ModelOutputs::Visemes => track
+            .upsample_to_steps(steps)
+            .iter()
+            .map(|v| v.index() as u8)
+            .collect(),
+        ModelOutputs::Phones => phone_labels(item, steps)?,
+    };
     let utterance = Utterance {
         name: item.rel.display().to_string(),
         speaker: item.speaker.clone(),
@@ -283,6 +290,42 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, String
         cache_hit,
         warnings,
     })
+}
+
+/// The phone class of each 10 ms step: the class of the `phones` interval containing the step's
+/// centre (silence past the last interval). Only TextGrid items have phones.
+fn phone_labels(item: &CorpusItem, steps: usize) -> Result<Vec<u8>, String> {
+    if item.label_kind != LabelKind::TextGrid {
+        return Err(format!(
+            "{}: a phone model needs a TextGrid with a phones tier, not {} labels",
+            item.labels.display(),
+            item.label_kind.id()
+        ));
+    }
+    let phones = read_phones(&item.labels).map_err(|e| e.to_string())?;
+    let classes = phones
+        .iter()
+        .map(|p| phone_class(&p.label).map(|c| c as u8))
+        .collect::<Result<Vec<u8>, _>>()
+        .map_err(|e| format!("{}: {e}", item.labels.display()))?;
+    Ok(step_classes(&phones, &classes, steps))
+}
+
+/// Samples interval classes at step centres in one pass over both (intervals are in order).
+fn step_classes(intervals: &[PhoneInterval], classes: &[u8], steps: usize) -> Vec<u8> {
+    let mut next = 0;
+    (0..steps)
+        .map(|s| {
+            let centre = (s as f64 + 0.5) / 100.0;
+            while next < intervals.len() && intervals[next].end <= centre {
+                next += 1;
+            }
+            match intervals.get(next) {
+                Some(i) if i.start <= centre => classes[next],
+                _ => 0,
+            }
+        })
+        .collect()
 }
 
 /// Decodes `bytes` and extracts features of the audio followed by [`TAIL_FRAMES`] of silence.
@@ -375,6 +418,19 @@ pub fn hold_out(
 mod tests {
     use super::*;
     use mouthpiece_core::features::extract_features;
+
+    #[test]
+    fn step_classes_sample_interval_centres_and_pad_with_silence() {
+        let iv = |start: f64, end: f64| PhoneInterval {
+            start,
+            end,
+            label: String::new(),
+        };
+        // 0–12 ms class 5, 12–31 ms class 7, then nothing: centres 5, 15, 25, 35, 45 ms.
+        let intervals = [iv(0.0, 0.012), iv(0.012, 0.031)];
+        assert_eq!(step_classes(&intervals, &[5, 7], 5), [5, 7, 7, 0, 0]);
+        assert_eq!(step_classes(&[], &[], 2), [0, 0]);
+    }
 
     #[test]
     fn norm_stats_ignore_the_tail_and_floor_the_std() {

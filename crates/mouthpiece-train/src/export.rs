@@ -7,7 +7,7 @@ use std::path::{Component, Path, PathBuf};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::FeatureConfig;
 use mouthpiece_core::model::LstmWeights;
-use mouthpiece_core::{Model, ModelError, ModelMetadata};
+use mouthpiece_core::{Model, ModelError, ModelMetadata, ModelOutputs};
 use serde_json::{json, Map, Value};
 
 use crate::dataset::{DataSummary, NormStats};
@@ -33,6 +33,8 @@ pub struct RunSummary<'a> {
     pub seed: u64,
     /// Rule-animator style of the phone labels.
     pub style: AnimatorStyle,
+    /// What the model learned.
+    pub outputs: ModelOutputs,
     /// The training data.
     pub train: &'a DataSummary,
     /// The validation data (chose the epoch).
@@ -55,7 +57,11 @@ pub fn provenance(run: &RunSummary<'_>) -> Map<String, Value> {
     p.insert(
         "description".into(),
         format!(
-            "LSTM lip-sync model trained by mouthpiece-train {}",
+            "{} trained by mouthpiece-train {}",
+            match run.outputs {
+                ModelOutputs::Visemes => "LSTM lip-sync model",
+                ModelOutputs::Phones => "LSTM phone model (the transcript aligner's acoustics)",
+            },
             env!("CARGO_PKG_VERSION")
         )
         .into(),
@@ -162,10 +168,11 @@ pub fn export_model(
     weights: &LstmWeights,
     norm: &NormStats,
     features: &FeatureConfig,
+    outputs: ModelOutputs,
     shift: usize,
     provenance: Map<String, Value>,
 ) -> Result<Model, ModelError> {
-    let mut metadata = ModelMetadata::new(weights.hidden, shift);
+    let mut metadata = ModelMetadata::with_outputs(outputs, weights.hidden, shift);
     metadata.features = features.clone();
     metadata.provenance = provenance;
     Model::new(

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::FeatureConfig;
-use mouthpiece_core::{Model, NUM_VISEMES};
+use mouthpiece_core::{Model, ModelOutputs};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusItem, CorpusOptions};
 use sha2::{Digest, Sha256};
 
@@ -56,6 +56,9 @@ pub struct TrainJob {
     pub init: Option<PathBuf>,
     /// Rule-animator style for phone labels.
     pub style: AnimatorStyle,
+    /// What the model learns: the 12 visemes (a model the engine runs) or the phone classes of
+    /// TextGrid `phones` tiers (the transcript aligner's acoustic model).
+    pub outputs: ModelOutputs,
     /// Feature cache folder.
     pub cache: Option<PathBuf>,
     /// Features with past-only deltas (no feature lookahead; see `FeatureConfig`); ignored with
@@ -163,6 +166,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         recipe: &recipe,
         seed: job.seed,
         style: job.style,
+        outputs: job.outputs,
         train: &data.train_summary,
         validation: &data.val_summary,
         epochs_run: state.epochs_done,
@@ -175,6 +179,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         &best.weights,
         &state.norm,
         &features,
+        job.outputs,
         recipe.shift,
         provenance(&summary),
     )
@@ -200,6 +205,18 @@ fn effective_recipe(
     observer: &mut dyn Observer,
 ) -> Result<Recipe> {
     let mut recipe = job.recipe.clone();
+    if let Some(model) = init.filter(|m| m.outputs() != job.outputs) {
+        return Err(TrainError::Invalid(format!(
+            "--init: the model's outputs are {}, the run trains {}",
+            model.metadata().viseme_set,
+            job.outputs.set_id()
+        )));
+    }
+    if job.outputs == ModelOutputs::Phones && recipe.mouth_class_loss > 0.0 {
+        return Err(TrainError::Invalid(
+            "mouth_class_loss needs viseme outputs (a phone model has no mouth classes)".into(),
+        ));
+    }
     if let Some(model) = init {
         let hidden = model.metadata().hidden;
         if recipe.hidden != hidden {
@@ -297,7 +314,7 @@ fn initial_state(
         None => Network::init(
             norm.mean.len(),
             recipe.hidden,
-            NUM_VISEMES,
+            job.outputs.classes(),
             &mut Rng::derive(job.seed, "init", 0),
         )?,
     };
@@ -322,6 +339,7 @@ fn load_data(
     let opts = LoadOptions {
         features: features.clone(),
         style: job.style,
+        outputs: job.outputs,
         cache: cache.as_ref(),
     };
     // Loading is embarrassingly parallel: use every core whatever the training thread count.

@@ -3,7 +3,7 @@
 
 use candle_core::{Device, Tensor};
 use mouthpiece_core::model::Lstm;
-use mouthpiece_core::{Model, NUM_VISEMES};
+use mouthpiece_core::{Model, ModelOutputs, NUM_VISEMES};
 use mouthpiece_train::export::export_model;
 use mouthpiece_train::network::Network;
 use mouthpiece_train::rng::Rng;
@@ -36,7 +36,15 @@ fn candle_forward_matches_engine_lstm_step() {
         mean: (0..F).map(|k| k as f32 * 0.1).collect(),
         std: (0..F).map(|k| 2.0 + k as f32 * 0.3).collect(),
     };
-    let model = export_model(&weights, &norm, &Default::default(), 6, Default::default()).unwrap();
+    let model = export_model(
+        &weights,
+        &norm,
+        &Default::default(),
+        ModelOutputs::Visemes,
+        6,
+        Default::default(),
+    )
+    .unwrap();
     let model = Model::from_bytes(&model.to_bytes()).unwrap();
 
     // Three sequences of 5 s (500 steps) in one batch.

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::animator::AnimatorStyle;
-use mouthpiece_core::Model;
+use mouthpiece_core::{Model, ModelOutputs};
 use mouthpiece_train::{run, Recipe, TrainJob, TrainReport};
 
 fn fixtures() -> Option<PathBuf> {
@@ -41,6 +41,7 @@ fn job(corpus: &Path, output: PathBuf) -> TrainJob {
         resume: false,
         init: None,
         style: AnimatorStyle::Default,
+        outputs: ModelOutputs::Visemes,
         cache: None,
         past_only_deltas: false,
     }
@@ -221,5 +222,24 @@ fn init_fine_tunes_keeping_features_normalisation_and_size() {
         .as_str()
         .unwrap();
     assert!(from.contains("base.safetensors"), "{from}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn phone_targets_make_a_phone_model() {
+    let Some(corpus) = fixtures() else {
+        return;
+    };
+    let dir = temp_dir("phones");
+    let mut j = job(&corpus, dir.join("phones.safetensors"));
+    j.outputs = ModelOutputs::Phones;
+    j.epochs = Some(1);
+    let (report, bytes) = train(&j);
+    assert_eq!(report.train.files, 4);
+    let model = Model::from_bytes(&bytes).unwrap();
+    assert_eq!(model.outputs(), ModelOutputs::Phones);
+    assert_eq!(model.weights().classes, 40);
+    let description = model.metadata().provenance["description"].as_str().unwrap();
+    assert!(description.contains("phone model"), "{description}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

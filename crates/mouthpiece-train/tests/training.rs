@@ -113,6 +113,7 @@ fn model_bytes(state: &TrainState, recipe: &Recipe) -> Vec<u8> {
         &best.weights,
         &state.norm,
         &features,
+        mouthpiece_core::ModelOutputs::Visemes,
         recipe.shift,
         Default::default(),
     )

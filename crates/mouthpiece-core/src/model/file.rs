@@ -4,8 +4,7 @@ use std::collections::HashMap;
 
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
-use super::{LstmWeights, Model, ModelMetadata, MODEL_FORMAT, MODEL_FORMAT_VERSION};
-use crate::viseme::{VisemeSet, NUM_VISEMES};
+use super::{LstmWeights, Model, ModelMetadata, ModelOutputs, MODEL_FORMAT, MODEL_FORMAT_VERSION};
 
 const METADATA_KEY: &str = "mouthpiece";
 
@@ -62,7 +61,8 @@ impl Model {
             .and_then(|m| m.get(METADATA_KEY))
             .ok_or(ModelError::MissingMetadata)?;
         let metadata = parse_metadata(json)?;
-        let (f, h, c) = (metadata.features.dim(), metadata.hidden, NUM_VISEMES);
+        let outputs = check_outputs(&metadata)?;
+        let (f, h, c) = (metadata.features.dim(), metadata.hidden, outputs.classes());
         let read = |name: &str, shape: &[usize]| read_tensor(&tensors, name, shape);
         let weights = LstmWeights {
             input: f,
@@ -120,9 +120,9 @@ impl Model {
         m.features
             .validate()
             .map_err(|e| ModelError::Inconsistent(format!("feature configuration: {e}")))?;
-        check_visemes(m)?;
+        let classes = check_outputs(m)?.classes();
         let w = &self.weights;
-        if w.input != m.features.dim() || w.hidden != m.hidden || w.classes != NUM_VISEMES {
+        if w.input != m.features.dim() || w.hidden != m.hidden || w.classes != classes {
             return Err(ModelError::Inconsistent(format!(
                 "weights are for input {}, hidden {}, classes {}; metadata says {}, {}, {}",
                 w.input,
@@ -130,7 +130,7 @@ impl Model {
                 w.classes,
                 m.features.dim(),
                 m.hidden,
-                NUM_VISEMES
+                classes
             )));
         }
         check_lengths(self)?;
@@ -158,19 +158,24 @@ fn parse_metadata(json: &str) -> Result<ModelMetadata, ModelError> {
     serde_json::from_str(json).map_err(|e| ModelError::Metadata(e.to_string()))
 }
 
-fn check_visemes(m: &ModelMetadata) -> Result<(), ModelError> {
-    let set: VisemeSet = m
-        .viseme_set
-        .parse()
-        .map_err(|e| ModelError::Inconsistent(format!("{e}")))?;
-    let expected: Vec<&str> = set.shapes().to_vec();
-    if set != VisemeSet::Ch12 || m.visemes != expected {
+/// The outputs the metadata declares, checked against their names.
+fn check_outputs(m: &ModelMetadata) -> Result<ModelOutputs, ModelError> {
+    let Some(outputs) = m.outputs() else {
         return Err(ModelError::Inconsistent(format!(
-            "outputs must be the ch12 visemes {expected:?}, the model has {:?} ({})",
-            m.visemes, m.viseme_set
+            "unknown output set {:?} (this build reads {:?} and {:?})",
+            m.viseme_set,
+            ModelOutputs::Visemes.set_id(),
+            ModelOutputs::Phones.set_id()
+        )));
+    };
+    let expected = outputs.names();
+    if m.visemes != expected {
+        return Err(ModelError::Inconsistent(format!(
+            "outputs of a {} model must be {expected:?}, the model has {:?}",
+            m.viseme_set, m.visemes
         )));
     }
-    Ok(())
+    Ok(outputs)
 }
 
 fn check_lengths(model: &Model) -> Result<(), ModelError> {
@@ -265,6 +270,34 @@ mod tests {
         assert_eq!(back.metadata(), model.metadata());
         assert_eq!(back.weights(), model.weights());
         assert_eq!(back.norm_std(), model.norm_std());
+    }
+
+    #[test]
+    fn phone_models_round_trip_with_their_classes() {
+        let model = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 10, 3);
+        let back = Model::from_bytes(&model.to_bytes()).unwrap();
+        assert_eq!(back.outputs(), ModelOutputs::Phones);
+        assert_eq!(back.weights().classes, crate::phones::PHONE_CLASSES.len());
+        assert_eq!(back.metadata(), model.metadata());
+    }
+
+    #[test]
+    fn unknown_output_sets_and_names_are_refused() {
+        let mut model = Model::seeded(16, 6, 3);
+        model.metadata_mut().viseme_set = "ipa".into();
+        let err = Model::from_bytes(&model.to_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("\"ipa\"") && err.contains("arpabet40"),
+            "{err}"
+        );
+        let mut model = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 6, 3);
+        model.metadata_mut().visemes[1] = "AX".into();
+        let err = Model::from_bytes(&model.to_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("AX"), "{err}");
     }
 
     #[test]

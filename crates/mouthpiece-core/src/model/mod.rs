@@ -10,8 +10,12 @@
 //! | `lstm.weight_ih` | `[4H, F]` | input weights, gates i, f, g, o (PyTorch order) |
 //! | `lstm.weight_hh` | `[4H, H]` | recurrent weights |
 //! | `lstm.bias_ih`, `lstm.bias_hh` | `[4H]` | biases |
-//! | `output.weight` | `[C, H]` | hidden state to viseme logits |
+//! | `output.weight` | `[C, H]` | hidden state to output logits |
 //! | `output.bias` | `[C]` | |
+//!
+//! A model's outputs are the 12 visemes (`viseme_set` `ch12`: the engine's models) or the 40
+//! phone classes of [`PHONE_CLASSES`] (`viseme_set` [`PHONE_SET_ID`]: the acoustic model of the
+//! transcript aligner, read through [`crate::posteriors`]); [`ModelOutputs`] tells them apart.
 
 mod file;
 pub mod lstm;
@@ -22,12 +26,51 @@ pub use lstm::{Lstm, LstmState, LstmWeights};
 use serde::{Deserialize, Serialize};
 
 use crate::features::FeatureConfig;
+use crate::phones::PHONE_CLASSES;
 use crate::viseme::{Viseme, VisemeSet, NUM_VISEMES};
 
 /// The value of [`ModelMetadata::format`].
 pub const MODEL_FORMAT: &str = "mouthpiece-model";
 /// The model-file version this build reads and writes.
 pub const MODEL_FORMAT_VERSION: u32 = 1;
+
+/// The `viseme_set` of a phone model: silence and CMUdict's 39 phones ([`PHONE_CLASSES`]).
+pub const PHONE_SET_ID: &str = "arpabet40";
+
+/// What a model's outputs are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelOutputs {
+    /// The 12 visemes, in [`Viseme::ALL`] order: a model the engine runs.
+    Visemes,
+    /// The phone classes of [`PHONE_CLASSES`]: a model for [`crate::posteriors`].
+    Phones,
+}
+
+impl ModelOutputs {
+    /// The output names, in order.
+    pub fn names(self) -> Vec<&'static str> {
+        match self {
+            ModelOutputs::Visemes => Viseme::ALL.iter().map(|v| v.name()).collect(),
+            ModelOutputs::Phones => PHONE_CLASSES.to_vec(),
+        }
+    }
+
+    /// Number of outputs.
+    pub fn classes(self) -> usize {
+        match self {
+            ModelOutputs::Visemes => NUM_VISEMES,
+            ModelOutputs::Phones => PHONE_CLASSES.len(),
+        }
+    }
+
+    /// The `viseme_set` id that marks these outputs in a model file.
+    pub fn set_id(self) -> &'static str {
+        match self {
+            ModelOutputs::Visemes => VisemeSet::Ch12.id(),
+            ModelOutputs::Phones => PHONE_SET_ID,
+        }
+    }
+}
 
 /// Everything about a model except its tensors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,7 +79,8 @@ pub struct ModelMetadata {
     pub format_version: u32,
     /// The feature pipeline the model was trained on; the engine runs exactly this.
     pub features: FeatureConfig,
-    /// The viseme set of the outputs (`ch12`) and the output names in order.
+    /// The output set (`ch12`, or [`PHONE_SET_ID`] for a phone model) and the output names in
+    /// order.
     pub viseme_set: String,
     pub visemes: Vec<String>,
     /// LSTM hidden size (the paper: 200).
@@ -52,16 +96,28 @@ pub struct ModelMetadata {
 impl ModelMetadata {
     /// Metadata for a native 12-viseme model with the default feature pipeline.
     pub fn new(hidden: usize, shift: usize) -> Self {
+        Self::with_outputs(ModelOutputs::Visemes, hidden, shift)
+    }
+
+    /// Metadata for a model with `outputs` and the default feature pipeline.
+    pub fn with_outputs(outputs: ModelOutputs, hidden: usize, shift: usize) -> Self {
         ModelMetadata {
             format: MODEL_FORMAT.to_string(),
             format_version: MODEL_FORMAT_VERSION,
             features: FeatureConfig::default(),
-            viseme_set: VisemeSet::Ch12.id().to_string(),
-            visemes: Viseme::ALL.iter().map(|v| v.name().to_string()).collect(),
+            viseme_set: outputs.set_id().to_string(),
+            visemes: outputs.names().iter().map(|n| n.to_string()).collect(),
             hidden,
             shift,
             provenance: Default::default(),
         }
+    }
+
+    /// What the outputs are, by `viseme_set`; `None` for a set this build does not know.
+    pub fn outputs(&self) -> Option<ModelOutputs> {
+        [ModelOutputs::Visemes, ModelOutputs::Phones]
+            .into_iter()
+            .find(|o| o.set_id() == self.viseme_set)
     }
 }
 
@@ -95,9 +151,19 @@ impl Model {
     /// A model with seeded random weights and identity normalisation: it runs, but predicts
     /// nothing meaningful. Tests use it; the binary never presents it as a real model.
     pub fn seeded(hidden: usize, shift: usize, seed: u64) -> Self {
-        let metadata = ModelMetadata::new(hidden, shift);
+        Self::seeded_with_outputs(ModelOutputs::Visemes, hidden, shift, seed)
+    }
+
+    /// [`Model::seeded`] with other outputs.
+    pub fn seeded_with_outputs(
+        outputs: ModelOutputs,
+        hidden: usize,
+        shift: usize,
+        seed: u64,
+    ) -> Self {
+        let metadata = ModelMetadata::with_outputs(outputs, hidden, shift);
         let dim = metadata.features.dim();
-        let weights = LstmWeights::seeded(dim, hidden, NUM_VISEMES, seed);
+        let weights = LstmWeights::seeded(dim, hidden, outputs.classes(), seed);
         let mut model = Model::new(metadata, vec![0.0; dim], vec![1.0; dim], weights)
             .expect("seeded model is valid by construction");
         model.metadata.provenance.insert(
@@ -129,6 +195,13 @@ impl Model {
 
     pub fn shift(&self) -> usize {
         self.metadata.shift
+    }
+
+    /// What the outputs are (validated when the model was built).
+    pub fn outputs(&self) -> ModelOutputs {
+        self.metadata
+            .outputs()
+            .expect("validated models have a known output set")
     }
 
     /// Algorithmic latency in milliseconds: feature lookahead + temporal shift + the 100 Hz

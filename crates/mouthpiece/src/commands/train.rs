@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use clap::Args;
 use mouthpiece_core::animator::AnimatorStyle;
+use mouthpiece_core::ModelOutputs;
 use mouthpiece_perturb::AugmentSpec;
 use mouthpiece_train::checkpoint;
 use mouthpiece_train::recipe::{Recipe, RECIPE_NAMES};
@@ -76,6 +77,10 @@ pub struct TrainArgs {
     /// Rule-animator style that turns phone labels into target tracks: default or smooth.
     #[arg(long, default_value = "default")]
     style: AnimatorStyle,
+    /// What the model learns: visemes (a lip-sync model) or phones (the acoustic model of the
+    /// transcript aligner, `sync --dialog`; needs TextGrid labels with a phones tier).
+    #[arg(long, default_value = "visemes", value_parser = parse_targets)]
+    targets: ModelOutputs,
     /// Past-only feature derivatives: no feature lookahead (12.5 ms instead of 32.5 ms), for
     /// the lowest latencies (with --set shift=0: 42.5 ms in all).
     #[arg(long)]
@@ -113,6 +118,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
         resume: args.resume,
         init: args.init.clone(),
         style: args.style,
+        outputs: args.targets,
         cache: args.cache.clone(),
         past_only_deltas: args.past_only_deltas,
     };
@@ -206,4 +212,12 @@ fn print_summary(report: &TrainReport, args: &TrainArgs) {
         "score it with: mouthpiece eval --model {} CORPUS...",
         args.output.display()
     );
+}
+
+fn parse_targets(name: &str) -> Result<ModelOutputs, String> {
+    match name {
+        "visemes" => Ok(ModelOutputs::Visemes),
+        "phones" => Ok(ModelOutputs::Phones),
+        _ => Err(format!("unknown targets {name:?} (visemes or phones)")),
+    }
 }
