@@ -1,0 +1,279 @@
+//! # mouthpiece-align
+//!
+//! Transcript mode: an animator's script makes the mouths follow the words, and a wrong or
+//! partial script never makes them worse than the audio alone.
+//!
+//! ```text
+//! script text ─► Script (words; numbers spoken; stage directions dropped; CMUdict, else
+//!   letter-to-sound) ─► Graph (left-to-right HMM: optional pauses, alternative pronunciations,
+//!   ≥ 30 ms a phone) ─► Viterbi through the phone model's posteriors ─► Alignment (phones and
+//!   words with times and scores; regions that are not credible) ─► visemes: the rule animator
+//!   where the alignment is credible, the audio-only visemes elsewhere
+//! ```
+//!
+//! No I/O: the caller reads the script, runs the phone model and prints the [`Note`]s.
+
+mod credibility;
+mod graph;
+mod letters;
+mod lexicon;
+mod notes;
+mod numbers;
+mod posteriors;
+mod script;
+mod viterbi;
+
+pub use credibility::TimeRange;
+pub use letters::letter_to_sound;
+pub use lexicon::{Lexicon, Pronunciation};
+pub use notes::Note;
+pub use numbers::{cardinal, number_words, ordinal, year};
+pub use posteriors::{PhonePosteriors, PosteriorError};
+pub use script::{Script, ScriptWord};
+
+use mouthpiece_core::animator::{animate, merge_short_runs, AnimatorStyle, PhoneInterval};
+use mouthpiece_core::phones::PHONE_CLASSES;
+use mouthpiece_core::Viseme;
+
+/// The aligner's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AlignConfig {
+    /// The shortest a phone may be, in model steps (3 = 30 ms).
+    pub min_phone_steps: usize,
+    /// A word or pause is credible when its aligned phones are, on average per step, at most
+    /// this far (natural log) below the best phone of each step.
+    pub max_deficit: f32,
+    /// Below this share of credible speech the whole file is animated from the audio alone.
+    pub min_credible_share: f64,
+    /// How far (seconds) the search follows a path off a constant speaking rate in long files.
+    pub band_s: f64,
+}
+
+impl Default for AlignConfig {
+    fn default() -> Self {
+        AlignConfig {
+            min_phone_steps: 3,
+            max_deficit: 2.0,
+            min_credible_share: 0.5,
+            band_s: 30.0,
+        }
+    }
+}
+
+/// One aligned phone or pause.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlignedPhone {
+    /// Start, in seconds.
+    pub start: f64,
+    /// End, in seconds.
+    pub end: f64,
+    /// Its class name in [`PHONE_CLASSES`] (`sil` for a pause).
+    pub phone: &'static str,
+    /// The index in [`Alignment::words`] of its word; `None` for a pause.
+    pub word: Option<usize>,
+    /// Mean natural-log posterior of the phone over its steps.
+    pub score: f32,
+}
+
+/// One aligned script word.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlignedWord {
+    /// The word.
+    pub text: String,
+    /// Start, in seconds.
+    pub start: f64,
+    /// End, in seconds.
+    pub end: f64,
+    /// Mean natural-log posterior of its phones over its steps.
+    pub score: f32,
+    /// Whether the alignment is trusted here.
+    pub credible: bool,
+}
+
+/// A script aligned to audio.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Alignment {
+    /// The phones and pauses in time order, covering the audio's steps without gaps (empty
+    /// when nothing could be aligned).
+    pub phones: Vec<AlignedPhone>,
+    /// The script's words in order.
+    pub words: Vec<AlignedWord>,
+    /// Where the audio-only visemes are used instead.
+    pub fallback: Vec<TimeRange>,
+    /// The script's notes, then the alignment's.
+    pub notes: Vec<Note>,
+    /// Seconds covered (steps × step).
+    pub duration: f64,
+}
+
+/// Aligns `script` to the audio whose phone posteriors are `posteriors`.
+pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignConfig) -> Alignment {
+    let steps = posteriors.steps();
+    let step_s = posteriors.step_s();
+    let duration = steps as f64 * step_s;
+    let mut alignment = Alignment {
+        notes: script.notes.clone(),
+        duration,
+        ..Alignment::default()
+    };
+    let whole = TimeRange {
+        start: 0.0,
+        end: duration,
+    };
+    if script.words.is_empty() {
+        alignment.fallback.push(whole);
+        return alignment;
+    }
+    let g = graph::Graph::build(&script.words, config.min_phone_steps);
+    let log_probs = posteriors.log_probs();
+    let band = (config.band_s / step_s).ceil() as usize;
+    let path = match (g.min_steps <= steps)
+        .then(|| viterbi::best_path(&g, &log_probs, PHONE_CLASSES.len(), band))
+        .flatten()
+    {
+        Some(path) => path,
+        None => {
+            alignment.notes.push(Note::ScriptTooLong {
+                phones: g.min_steps / config.min_phone_steps.max(1),
+                seconds: duration,
+            });
+            alignment.fallback.push(whole);
+            return alignment;
+        }
+    };
+    let classes: Vec<u8> = path.iter().map(|&s| g.states[s as usize].class).collect();
+    let segments: Vec<u32> = path.iter().map(|&s| g.states[s as usize].segment).collect();
+    alignment.phones = phone_runs(&g, &segments, &classes, &log_probs, step_s);
+    let deficits = credibility::deficits(&log_probs, &classes, PHONE_CLASSES.len());
+    let verdict = credibility::judge(&alignment.phones, &deficits, step_s, config);
+    alignment.words = script
+        .words
+        .iter()
+        .enumerate()
+        .map(|(w, word)| aligned_word(w, word, &alignment.phones, &verdict))
+        .collect();
+    if verdict.credible_share < config.min_credible_share {
+        alignment.notes.push(Note::ScriptMismatch {
+            credible: verdict.credible_share,
+        });
+        alignment.words.iter_mut().for_each(|w| w.credible = false);
+        alignment.fallback.push(whole);
+        return alignment;
+    }
+    for region in &verdict.regions {
+        alignment.notes.push(Note::Fallback {
+            start: region.start,
+            end: region.end,
+            words: words_in(&alignment.words, region),
+        });
+    }
+    alignment.fallback = verdict.regions;
+    alignment
+}
+
+/// The aligned path as phones: a run of steps in one segment is one phone.
+fn phone_runs(
+    g: &graph::Graph,
+    segments: &[u32],
+    classes: &[u8],
+    log_probs: &[f32],
+    step_s: f64,
+) -> Vec<AlignedPhone> {
+    let c = PHONE_CLASSES.len();
+    let mut phones: Vec<AlignedPhone> = Vec::new();
+    let mut start = 0;
+    for t in 1..=segments.len() {
+        if t < segments.len() && segments[t] == segments[start] {
+            continue;
+        }
+        let seg = g.segments[segments[start] as usize];
+        let score = (start..t)
+            .map(|u| log_probs[u * c + classes[u] as usize])
+            .sum::<f32>()
+            / (t - start) as f32;
+        phones.push(AlignedPhone {
+            start: start as f64 * step_s,
+            end: t as f64 * step_s,
+            phone: PHONE_CLASSES[seg.class as usize],
+            word: seg.word.map(|w| w as usize),
+            score,
+        });
+        start = t;
+    }
+    phones
+}
+
+fn aligned_word(
+    w: usize,
+    word: &ScriptWord,
+    phones: &[AlignedPhone],
+    verdict: &credibility::Verdict,
+) -> AlignedWord {
+    let mine: Vec<&AlignedPhone> = phones.iter().filter(|p| p.word == Some(w)).collect();
+    let (start, end) = match (mine.first(), mine.last()) {
+        (Some(first), Some(last)) => (first.start, last.end),
+        _ => (0.0, 0.0),
+    };
+    let steps: f64 = mine.iter().map(|p| p.end - p.start).sum();
+    let score = mine
+        .iter()
+        .map(|p| p.score as f64 * (p.end - p.start))
+        .sum::<f64>()
+        / steps.max(f64::MIN_POSITIVE);
+    AlignedWord {
+        text: word.text.clone(),
+        start,
+        end,
+        score: score as f32,
+        credible: !verdict.overlaps(start, end),
+    }
+}
+
+fn words_in(words: &[AlignedWord], region: &TimeRange) -> String {
+    let inside: Vec<&str> = words
+        .iter()
+        .filter(|w| w.start < region.end && w.end > region.start)
+        .map(|w| w.text.as_str())
+        .collect();
+    inside.join(" ")
+}
+
+impl Alignment {
+    /// The phones as the rule animator takes them (pauses labelled `sil`).
+    pub fn phone_intervals(&self) -> Vec<PhoneInterval> {
+        self.phones
+            .iter()
+            .map(|p| PhoneInterval {
+                start: p.start,
+                end: p.end,
+                label: p.phone.to_string(),
+            })
+            .collect()
+    }
+
+    /// The viseme track at `fps`: the rule animator's visemes of the aligned phones where the
+    /// alignment is credible, `audio_only[k]` in frames whose centre falls back; as many frames
+    /// as `audio_only`, and still no viseme lasting a single frame.
+    pub fn visemes(&self, audio_only: &[Viseme], fps: u32) -> Vec<Viseme> {
+        let falls_back = |k: usize| {
+            let centre = (k as f64 + 0.5) / fps as f64;
+            self.fallback
+                .iter()
+                .any(|r| r.start <= centre && centre < r.end)
+        };
+        if self.phones.is_empty() || (0..audio_only.len()).all(falls_back) {
+            return audio_only.to_vec();
+        }
+        // The aligner's labels are all phone classes, so the animator knows them.
+        let scripted = animate(&self.phone_intervals(), fps, AnimatorStyle::Default)
+            .map(|track| track.frames)
+            .unwrap_or_default();
+        let frames: Vec<Viseme> = (0..audio_only.len())
+            .map(|k| match falls_back(k) {
+                true => audio_only[k],
+                false => scripted.get(k).copied().unwrap_or(Viseme::REST),
+            })
+            .collect();
+        merge_short_runs(&frames, 2)
+    }
+}
