@@ -56,6 +56,20 @@ pub enum Note {
     },
 }
 
+impl Note {
+    /// Whether the note is about the script's text (else about the audio it was aligned to).
+    pub fn concerns_script(&self) -> bool {
+        matches!(
+            self,
+            Note::StageDirection { .. }
+                | Note::UnclosedBracket { .. }
+                | Note::UnknownWord { .. }
+                | Note::Unpronounceable { .. }
+                | Note::EmptyScript
+        )
+    }
+}
+
 impl fmt::Display for Note {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

@@ -507,15 +507,22 @@ fn mouthpiece_rhubarb_is_the_rhubarb_executable() {
 }
 
 #[test]
-fn the_dialog_file_is_checked_and_its_neglect_announced() {
+fn the_dialog_file_is_read_and_a_missing_phone_model_announced() {
     let (tmp, model) = with_seeded_model();
     let input = clip();
     let input_arg = input.to_str().unwrap();
+    // A viseme model where the phone model should be: transcript mode cannot run, and says so.
     let run = |extra: &[&str]| {
         let mut args = vec!["-f", "json", "--machineReadable"];
         args.extend(extra);
         args.push(input_arg);
-        rhubarb_in(tmp.path(), &args, Some(&model))
+        Command::new(env!("CARGO_BIN_EXE_rhubarb"))
+            .args(&args)
+            .current_dir(tmp.path())
+            .env("MOUTHPIECE_MODEL", &model)
+            .env("MOUTHPIECE_PHONE_MODEL", &model)
+            .output()
+            .unwrap()
     };
     let missing = run(&["-d", "no-such-script.txt"]);
     assert_eq!(missing.status.code(), Some(1));
@@ -526,6 +533,15 @@ fn the_dialog_file_is_checked_and_its_neglect_announced() {
         .unwrap()
         .contains("no-such-script.txt"));
     assert!(missing.stdout.is_empty());
+
+    std::fs::write(tmp.path().join("latin1.txt"), b"caf\xe9\n").unwrap();
+    let not_utf8 = run(&["-d", "latin1.txt"]);
+    assert_eq!(not_utf8.status.code(), Some(1));
+    let failure = json_lines(&stderr(&not_utf8)).pop().unwrap();
+    assert!(failure["reason"]
+        .as_str()
+        .unwrap()
+        .contains("latin1.txt: the script is not UTF-8"));
 
     std::fs::write(
         tmp.path().join("script.txt"),
@@ -539,14 +555,13 @@ fn the_dialog_file_is_checked_and_its_neglect_announced() {
         .find(|e| e["type"] == "log")
         .expect("a log entry about the dialog file");
     assert_eq!(warning["log"]["level"], "Warn");
-    assert!(warning["log"]["message"]
-        .as_str()
-        .unwrap()
-        .contains("script.txt is not used"));
+    let message = warning["log"]["message"].as_str().unwrap();
+    assert!(message.contains("dialog file is not used"), "{message}");
+    assert!(message.contains("is not a phone model"), "{message}");
     assert_eq!(
         with_script.stdout,
         run(&[]).stdout,
-        "the script changes nothing yet"
+        "without a phone model the mouths come from the audio"
     );
 }
 

@@ -2,11 +2,15 @@
 //! and evaluation labels) and Papagayo-NG `.pgo` lip-sync projects.
 
 mod papagayo;
+mod phone_table;
 mod text;
 mod textgrid;
+mod textgrid_write;
 
 pub use papagayo::{read_pgo, read_pgo_str, Papagayo, PapagayoKey, PapagayoVoice};
+pub use phone_table::{write_phone_table, PhoneFormat};
 pub use textgrid::{read_textgrid, read_textgrid_str, Interval, TextGrid, Tier, TierKind};
+pub use textgrid_write::write_textgrid;
 
 /// A label file could not be read or is inconsistent. Messages name the file and, where there
 /// is one, the line (1-based).

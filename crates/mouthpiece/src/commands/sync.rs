@@ -19,13 +19,17 @@ use crate::exit::usage;
 use crate::fps::parse_fps;
 use crate::model_source::load_model;
 use crate::progress::progress_bar;
+use mouthpiece::transcript::{self, load_phone_model, read_script};
+use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
     "mouthpiece sync dialogue.wav                       TSV cues on stdout",
     "mouthpiece sync dialogue.wav -o dialogue.json      JSON, from the extension",
     "mouthpiece sync scenes/ -f dat --fps 30 -o cues/   a folder, mirrored into cues/",
-    "cat take.flac | mouthpiece sync - --set rhubarb    audio on standard input"
+    "cat take.flac | mouthpiece sync - --set rhubarb    audio on standard input",
+    "mouthpiece sync line.wav --dialog line.txt --phones line.TextGrid   transcript mode",
+    "mouthpiece sync scenes/ --dialog-auto -o cues/     each file's same-name .txt as its script"
 ))]
 pub struct SyncArgs {
     /// Audio files (WAV, FLAC, MP3, OGG/Vorbis; any rate and channel count) or folders (searched
@@ -66,6 +70,25 @@ pub struct SyncArgs {
     /// No progress bar, summary or warnings (errors are still printed).
     #[arg(short, long)]
     quiet: bool,
+    /// Transcript mode: the dialogue's script (plain UTF-8 text; punctuation, numbers and
+    /// stage directions in brackets are fine). Mouths follow the script's phones where the
+    /// audio fits it and the audio alone elsewhere, with a warning naming each such stretch.
+    /// One input; for batches see --dialog-auto.
+    #[arg(long, value_name = "SCRIPT.txt", conflicts_with = "dialog_auto")]
+    dialog: Option<PathBuf>,
+    /// Transcript mode for batches: each audio file's script is the .txt of the same name
+    /// beside it (take1.wav → take1.txt); files without one are lip-synced from the audio
+    /// alone, with a warning.
+    #[arg(long)]
+    dialog_auto: bool,
+    /// Also write the aligned words and phones (transcript mode): FILE.tsv or FILE.TextGrid for
+    /// one input, or `tsv` / `textgrid` to write NAME.phones.tsv / NAME.TextGrid beside each
+    /// cue file.
+    #[arg(long, value_name = "FILE|tsv|textgrid")]
+    phones: Option<PathBuf>,
+    /// The phone model transcript mode aligns with (default: the built-in phone model).
+    #[arg(long, value_name = "FILE")]
+    phone_model: Option<PathBuf>,
 }
 
 /// Where one input's audio comes from.
@@ -95,8 +118,14 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     let format = output_format(&args)?;
     check_flags(&args, format)?;
     let inputs = expand_inputs(&args.inputs)?;
+    check_transcript_inputs(&args, &inputs)?;
     let targets = plan_targets(&args, format, inputs)?;
+    let jobs = plan_transcripts(&args, targets)?;
     let model = load_model(args.model.as_deref())?;
+    let phone_model = match args.dialog.is_some() || args.dialog_auto {
+        true => Some(load_phone_model(args.phone_model.as_deref())?),
+        false => None,
+    };
     let engine = EngineConfig {
         fps: args.fps,
         input_rate: mouthpiece_io::audio::TARGET_RATE,
@@ -104,12 +133,13 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     // A model the engine cannot run fails once, before any file is decoded.
     LipSync::new(&model, engine)?;
     let started = Instant::now();
-    let progress = progress_bar(targets.len(), args.quiet);
+    let progress = progress_bar(jobs.len(), args.quiet);
     let audio_seconds = AtomicUsize::new(0);
-    let results: Vec<Result<()>> = targets
+    let results: Vec<Result<()>> = jobs
         .par_iter()
-        .map(|(source, target)| {
-            let result = sync_one(&args, format, &model, engine, source, target).map(|seconds| {
+        .map(|job| {
+            let phone_model = phone_model.as_ref();
+            let result = sync_one(&args, format, &model, engine, job, phone_model).map(|seconds| {
                 audio_seconds.fetch_add((seconds * 1000.0) as usize, Ordering::Relaxed);
             });
             progress.inc(1);
@@ -122,13 +152,13 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     for err in &failed {
         eprintln!("error: {}", crate::exit::message(err));
     }
-    if !args.quiet && targets.len() > 1 {
+    if !args.quiet && jobs.len() > 1 {
         let audio = audio_seconds.load(Ordering::Relaxed) as f64 / 1000.0;
         let wall = started.elapsed().as_secs_f64();
         eprintln!(
             "{} files: {} ok, {} failed; {audio:.1} s of audio in {wall:.2} s ({:.0}× real time)",
-            targets.len(),
-            targets.len() - failed.len(),
+            jobs.len(),
+            jobs.len() - failed.len(),
             failed.len(),
             audio / wall.max(1e-9)
         );
@@ -175,6 +205,15 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
             "--dat-preston-blair renames the letter shapes of a Rhubarb chart: add --set rhubarb \
              (or --set toonboom)",
         ));
+    }
+    if args.phones.is_some() && args.dialog.is_none() && !args.dialog_auto {
+        return Err(usage(
+            "--phones writes the phones transcript mode aligns: add --dialog SCRIPT.txt (or \
+             --dialog-auto)",
+        ));
+    }
+    if args.phone_model.is_some() && args.dialog.is_none() && !args.dialog_auto && !args.quiet {
+        eprintln!("warning: --phone-model has no effect without --dialog or --dialog-auto");
     }
     if args.dat_preston_blair && format != CueFormat::Dat && !args.quiet {
         eprintln!(
@@ -371,13 +410,27 @@ fn sync_one(
     format: CueFormat,
     model: &Model,
     engine: EngineConfig,
-    source: &Source,
-    target: &Target,
+    job: &Job,
+    phone_model: Option<&Model>,
 ) -> Result<f64> {
+    let (source, target) = (&job.source, &job.target);
     let mut lipsync = LipSync::new(model, engine)?;
     let mut cues = CueStarts::new(args.set);
-    let mut on_event = |event: &VisemeEvent<'_>| cues.push(event);
-    let audio = stream_source(source, |block| lipsync.push(block, &mut on_event))?;
+    // Transcript mode aligns the whole file at the end: it keeps the samples and the frames.
+    let keep = phone_model.is_some();
+    let (mut samples, mut frames) = (Vec::new(), Vec::new());
+    let mut on_event = |event: &VisemeEvent<'_>| {
+        cues.push(event);
+        if keep {
+            frames.push(event.viseme);
+        }
+    };
+    let audio = stream_source(source, |block| {
+        if keep {
+            samples.extend_from_slice(block);
+        }
+        lipsync.push(block, &mut on_event)
+    })?;
     if audio.incomplete && !args.allow_incomplete {
         bail!(
             "{}; nothing was written: pass --allow-incomplete to lip-sync the part that decodes",
@@ -404,9 +457,29 @@ fn sync_one(
             .unwrap_or_default(),
     };
     let rest = args.set.shape(Viseme::REST);
+    let scripted = match (phone_model, &job.script) {
+        (Some(phone_model), Some(script)) => Some(transcribe(
+            args,
+            phone_model,
+            (script, job.phones.as_ref()),
+            (&source_name(source), &samples, audio.duration_s),
+            &frames,
+        )?),
+        (Some(_), None) if !args.quiet => {
+            let script = source_script(source).unwrap_or_default();
+            eprintln!(
+                "warning: {}",
+                transcript::no_script_note(&source_name(source), &script)
+            );
+            None
+        }
+        _ => None,
+    };
     // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
     let starts = if audio.silent {
         vec![(0.0, rest)]
+    } else if let Some(frames) = scripted {
+        transcript::cue_starts(&frames, args.fps, |v| args.set.shape(v))
     } else {
         cues.into_starts()
     };
@@ -427,6 +500,169 @@ fn sync_one(
             .with_context(|| format!("cannot write {}", path.display()))?,
     }
     Ok(audio.duration_s)
+}
+
+/// One input's work: its audio, its cues' target, and in transcript mode its script (if it
+/// has one) and where its aligned phones go.
+struct Job {
+    source: Source,
+    target: Target,
+    script: Option<PathBuf>,
+    phones: Option<(PathBuf, PhoneFormat)>,
+}
+
+/// Refuses transcript-mode options that cannot work for these inputs, and reads `--dialog`'s
+/// script, before any folder is made or audio decoded.
+fn check_transcript_inputs(args: &SyncArgs, inputs: &[Input]) -> Result<()> {
+    if args.dialog.is_some() && (inputs.len() > 1 || args.inputs.iter().any(|p| p.is_dir())) {
+        return Err(usage(
+            "--dialog names the script of one input; for several, put each script beside its \
+             audio file (same name, .txt) and pass --dialog-auto",
+        ));
+    }
+    if args.dialog_auto && inputs.iter().any(|i| matches!(i.source, Source::Stdin)) {
+        return Err(usage(
+            "--dialog-auto finds each script beside its audio file; standard input has none: \
+             pass --dialog SCRIPT.txt",
+        ));
+    }
+    phones_request(args)?;
+    if let Some(script) = &args.dialog {
+        read_script(script)?;
+    }
+    Ok(())
+}
+
+/// Each target's script and phones file, decided (and checked against overwriting) before
+/// anything is decoded.
+fn plan_transcripts(args: &SyncArgs, targets: Vec<(Source, Target)>) -> Result<Vec<Job>> {
+    let phones = phones_request(args)?;
+    let mut jobs = Vec::with_capacity(targets.len());
+    for (source, target) in targets {
+        let script = match (&args.dialog, args.dialog_auto) {
+            (Some(script), _) => Some(script.clone()),
+            (None, true) => source_script(&source).filter(|s| s.is_file()),
+            (None, false) => None,
+        };
+        let phones =
+            match (&phones, &target) {
+                (None, _) => None,
+                (Some(PhonesRequest::File(path, format)), _) => Some((path.clone(), *format)),
+                (Some(PhonesRequest::Beside(format)), Target::File(cues)) => {
+                    Some((phones_beside(cues, *format), *format))
+                }
+                (Some(PhonesRequest::Beside(_)), Target::Stdout) => return Err(usage(
+                    "--phones tsv|textgrid writes the phones beside the cue file, and the cues \
+                     go to standard output: name the file, --phones FILE.tsv or FILE.TextGrid",
+                )),
+            };
+        jobs.push(Job {
+            source,
+            target,
+            // No script, no phones.
+            phones: phones.filter(|_| script.is_some()),
+            script,
+        });
+    }
+    refuse_existing_phones(args, &jobs)?;
+    Ok(jobs)
+}
+
+/// What `--phones` asks for.
+enum PhonesRequest {
+    File(PathBuf, PhoneFormat),
+    Beside(PhoneFormat),
+}
+
+fn phones_request(args: &SyncArgs) -> Result<Option<PhonesRequest>> {
+    let Some(value) = &args.phones else {
+        return Ok(None);
+    };
+    let word = value.to_string_lossy().to_ascii_lowercase();
+    let request = match word.as_str() {
+        "tsv" => PhonesRequest::Beside(PhoneFormat::Tsv),
+        "textgrid" => PhonesRequest::Beside(PhoneFormat::TextGrid),
+        _ => match PhoneFormat::from_path(value) {
+            Some(format) if args.dialog.is_some() => PhonesRequest::File(value.clone(), format),
+            Some(_) => {
+                return Err(usage(
+                    "--phones FILE takes one input (with --dialog); for batches pass --phones \
+                     tsv or --phones textgrid to write each file's phones beside its cues",
+                ))
+            }
+            None => {
+                return Err(usage(format!(
+                    "--phones {}: name a .tsv or .TextGrid file, or pass tsv or textgrid",
+                    value.display()
+                )))
+            }
+        },
+    };
+    Ok(Some(request))
+}
+
+/// `cues/take1.tsv` → `cues/take1.phones.tsv` or `cues/take1.TextGrid`.
+fn phones_beside(cues: &Path, format: PhoneFormat) -> PathBuf {
+    match format {
+        PhoneFormat::Tsv => cues.with_extension("phones.tsv"),
+        PhoneFormat::TextGrid => cues.with_extension("TextGrid"),
+    }
+}
+
+fn refuse_existing_phones(args: &SyncArgs, jobs: &[Job]) -> Result<()> {
+    if args.force {
+        return Ok(());
+    }
+    let existing: Vec<String> = jobs
+        .iter()
+        .filter_map(|j| j.phones.as_ref())
+        .filter(|(p, _)| p.exists())
+        .map(|(p, _)| p.display().to_string())
+        .collect();
+    if existing.is_empty() {
+        return Ok(());
+    }
+    Err(usage(format!(
+        "phones file{} exist{}: {}; pass --force to overwrite",
+        if existing.len() == 1 { "" } else { "s" },
+        if existing.len() == 1 { "s" } else { "" },
+        existing.join(", ")
+    )))
+}
+
+/// The script `--dialog-auto` looks for: the audio file's path with `.txt`.
+fn source_script(source: &Source) -> Option<PathBuf> {
+    match source {
+        Source::File(path) => Some(path.with_extension("txt")),
+        Source::Stdin => None,
+    }
+}
+
+/// Transcript mode for one decoded file: aligns its script, prints the notes as warnings,
+/// writes the phones if asked, and returns the frames (the script's where credible, the
+/// audio-only `frames` elsewhere).
+fn transcribe(
+    args: &SyncArgs,
+    phone_model: &Model,
+    (script_path, phones): (&Path, Option<&(PathBuf, PhoneFormat)>),
+    (audio_name, samples, duration_s): (&str, &[f32], f64),
+    frames: &[Viseme],
+) -> Result<Vec<Viseme>> {
+    let script = read_script(script_path)?;
+    let alignment = transcript::align_samples(phone_model, &script, samples)
+        .with_context(|| format!("{audio_name}: transcript mode failed"))?;
+    if !args.quiet {
+        for warning in transcript::warnings(&alignment, script_path, audio_name) {
+            eprintln!("warning: {warning}");
+        }
+    }
+    if let Some((path, format)) = phones {
+        let mut bytes = Vec::new();
+        let grid = transcript::phone_grid(&alignment, duration_s);
+        write_phone_table(&grid, *format, &mut bytes)?;
+        std::fs::write(path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(alignment.visemes(frames, args.fps))
 }
 
 /// A decoder warning without what the decoder does about it ("using what is there"), which is

@@ -3,8 +3,9 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use mouthpiece_align::Script;
 use mouthpiece_core::engine::supported_fps_list;
-use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, VisemeEvent};
+use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, Viseme, VisemeEvent};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 
@@ -42,12 +43,16 @@ fn engine(
     LipSync::new(model, config(24)).map_err(|e| e.to_string())
 }
 
+/// The phone model and the script of transcript mode (`--dialogFile`).
+pub type Dialog<'a> = (&'a Model, &'a Script);
+
 /// Lip-syncs `settings.input` and returns the cue file's bytes. `Err` is the reason, in a
 /// sentence that names the file.
 pub fn animate(
     settings: &Settings,
     target: Target,
     model: &Model,
+    dialog: Option<Dialog<'_>>,
     log: &mut Logger,
 ) -> Result<Vec<u8>, String> {
     let started = Instant::now();
@@ -68,13 +73,9 @@ pub fn animate(
     report(log, 0, pace);
     let mut engine = engine(settings, target.dat_fps, model, log)?;
     let shapes = target.shapes;
-    let mut starts: Vec<(f64, &'static str)> = Vec::new();
-    let mut on_event = |event: &VisemeEvent<'_>| {
-        let shape = shapes.shape(event.viseme);
-        if starts.last().is_none_or(|&(_, prev)| prev != shape) {
-            starts.push((event.time, shape));
-        }
-    };
+    let fps = engine.fps();
+    let mut frames: Vec<Viseme> = Vec::new();
+    let mut on_event = |event: &VisemeEvent<'_>| frames.push(event.viseme);
     // Push the audio in hundredths so that each whole percent is reported as it is reached.
     let total = samples.len();
     for percent in 1..=100usize {
@@ -86,11 +87,26 @@ pub fn animate(
         }
     }
     engine.finish(&mut on_event);
+    if let Some((phone_model, script)) = dialog {
+        let alignment =
+            crate::transcript::align_samples(phone_model, script, &samples).map_err(|e| {
+                format!(
+                    "{}: transcript mode failed: {e:#}",
+                    settings.input.display()
+                )
+            })?;
+        let dialog_file = settings.dialog_file.as_deref().unwrap_or(Path::new(""));
+        let input = settings.input.display().to_string();
+        for warning in crate::transcript::warnings(&alignment, dialog_file, &input) {
+            log.warn(warning);
+        }
+        frames = alignment.visemes(&frames, fps);
+    }
     report(log, 100, pace);
-    let starts = if audio.silent || starts.is_empty() {
+    let starts = if audio.silent {
         vec![(0.0, shapes.rest())]
     } else {
-        starts
+        crate::transcript::cue_starts(&frames, fps, |v| shapes.shape(v))
     };
     let track = CueTrack::from_starts(sound_file(&settings.input), audio.duration_s, starts);
     write(&track, settings, target)

@@ -33,8 +33,10 @@ const OPTIONS: &str = "\
 --datUsePrestonBlair
         Only for dat exporter: uses the Preston Blair mouth shape names.
 -d <string>, --dialogFile <string>
-        A file containing the text of the dialog. Checked for being readable, but not used
-        yet: Mouthpiece's transcript mode has not landed, and a warning says so.
+        A file containing the text of the dialog (UTF-8): Mouthpiece's transcript mode aligns
+        it with its phone model (built in, or the file named by MOUTHPIECE_PHONE_MODEL), and
+        the mouths follow the script wherever the audio fits it; warnings name unknown words
+        and the stretches lip-synced from the audio alone.
 --extendedShapes <string>
         All extended, optional shapes to use: any of G, H and X (default GHX; \"\" for the
         basic shapes A-F only).
@@ -46,7 +48,7 @@ const OPTIONS: &str = "\
         Formats all output to stderr in a structured JSON format.
 --consoleLevel <Trace|Debug|Info|Warn|Error|Fatal>
         The minimum log level that will be printed on the console (stderr); default Warn,
-        so that Mouthpiece's warnings (an unused dialog file, near-silent or clipped audio)
+        so that Mouthpiece's warnings (script words it guessed, near-silent or clipped audio)
         are seen (Rhubarb's default is Error).
 --logFile <string>
         The log file path (replaced if it exists, as Rhubarb does).

@@ -22,6 +22,7 @@ use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
 use crate::model_source::load_model;
+use crate::transcript::{load_phone_model, read_script};
 
 /// The Rhubarb release whose command line this answers.
 pub const RHUBARB_VERSION: &str = "1.14.0";
@@ -29,6 +30,10 @@ pub const RHUBARB_VERSION: &str = "1.14.0";
 /// Names another model file for the `rhubarb` executable, whose command line has no place
 /// for one (integrations pass only Rhubarb's options).
 pub const MODEL_VARIABLE: &str = "MOUTHPIECE_MODEL";
+
+/// The environment variable naming the phone model `--dialogFile` aligns with (default: the
+/// built-in one).
+pub const PHONE_MODEL_VARIABLE: &str = "MOUTHPIECE_PHONE_MODEL";
 
 /// Who is answering, where Rhubarb names itself.
 fn app() -> String {
@@ -122,16 +127,27 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
         settings.recognizer,
         crate::model_source::describe_source(model_path.as_deref())
     ));
-    if let Some(dialog) = &settings.dialog_file {
-        check_dialog_file(dialog).map_err(&processing)?;
-        log.warn(format!(
-            "The dialog file {} is not used: Mouthpiece's transcript mode has not landed yet, \
-             so the mouths come from the audio alone.",
-            dialog.display()
-        ));
-    }
+    let script = match &settings.dialog_file {
+        Some(path) => Some(read_script(path).map_err(|e| processing(format!("{e:#}")))?),
+        None => None,
+    };
+    let phone_model_path = std::env::var_os(PHONE_MODEL_VARIABLE).map(PathBuf::from);
+    let phone_model = match &script {
+        Some(_) => match load_phone_model(phone_model_path.as_deref()) {
+            Ok(model) => Some(model),
+            // A client that passes a script must still get its mouths.
+            Err(e) => {
+                log.warn(format!(
+                    "The dialog file is not used: {e:#}; the mouths come from the audio alone."
+                ));
+                None
+            }
+        },
+        None => None,
+    };
+    let dialog = phone_model.as_ref().zip(script.as_ref());
     log.info("Starting animation.");
-    let bytes = animate::animate(settings, target, &model, log).map_err(&processing)?;
+    let bytes = animate::animate(settings, target, &model, dialog, log).map_err(&processing)?;
     log.info("Done animating.");
     match &settings.output {
         Some(path) => std::fs::write(path, &bytes)
@@ -145,14 +161,4 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
     }
     log.info("Done exporting.");
     Ok(())
-}
-
-/// Rhubarb reads the dialog file as UTF-8 text before it starts; so does this, so that a
-/// wrong path fails now rather than when the transcript mode lands.
-fn check_dialog_file(path: &std::path::Path) -> Result<(), String> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| format!("Cannot read dialog file {}: {e}.", path.display()))?;
-    std::str::from_utf8(&bytes)
-        .map(|_| ())
-        .map_err(|_| format!("The dialog file {} is not UTF-8 text.", path.display()))
 }

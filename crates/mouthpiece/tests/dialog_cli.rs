@@ -1,0 +1,271 @@
+//! `mouthpiece sync --dialog` / `--dialog-auto` / `--phones`: transcript mode's refusals, its
+//! messages and exit codes, and (where the binary has a phone model) its outputs.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::{fixtures, mouthpiece, seeded_model, stderr};
+use mouthpiece_io::read_textgrid;
+
+fn librivox(name: &str) -> PathBuf {
+    fixtures().join("librivox").join(name)
+}
+
+fn run(args: &[&str]) -> Output {
+    mouthpiece(args)
+}
+
+fn arg(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Transcript mode with the built-in phone model, if this binary has one; `None` (with a
+/// note) when it does not.
+fn with_builtin_phone_model(args: &[&str]) -> Option<Output> {
+    let out = run(args);
+    if stderr(&out).contains("none is built into this binary yet") {
+        eprintln!("skipped: this binary has no built-in phone model");
+        return None;
+    }
+    Some(out)
+}
+
+#[test]
+fn refused_combinations_exit_2_before_any_audio_is_read() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = librivox("austen-0880.flac");
+    let script = librivox("austen-0880.txt");
+    let (clip, script) = (arg(&clip), arg(&script));
+    let other = librivox("austen-0870.flac");
+    let out_dir = tmp.path().join("out");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["sync", clip, "--phones", "p.tsv"],
+            "--phones writes the phones transcript mode aligns",
+        ),
+        (
+            vec![
+                "sync",
+                clip,
+                arg(&other),
+                "--dialog",
+                script,
+                "-o",
+                arg(&out_dir),
+            ],
+            "--dialog names the script of one input",
+        ),
+        (
+            vec!["sync", "-", "--dialog-auto"],
+            "standard input has none",
+        ),
+        (
+            vec!["sync", clip, "--dialog", script, "--phones", "p.json"],
+            "name a .tsv or .TextGrid file",
+        ),
+        (
+            vec![
+                "sync",
+                clip,
+                arg(&other),
+                "--dialog-auto",
+                "--phones",
+                "p.tsv",
+                "-o",
+                arg(&out_dir),
+            ],
+            "--phones FILE takes one input",
+        ),
+        (
+            vec!["sync", clip, "--dialog", script, "--phones", "tsv"],
+            "the cues go to standard output",
+        ),
+        (
+            vec!["sync", clip, "--dialog", script, "--dialog-auto"],
+            "cannot be used with",
+        ),
+    ];
+    for (args, message) in cases {
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains(message), "{args:?}: {}", stderr(&out));
+        assert!(out.stdout.is_empty());
+    }
+    assert!(!out_dir.exists(), "nothing was written");
+}
+
+#[test]
+fn bad_scripts_and_models_are_named_and_exit_1() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = librivox("austen-0880.flac");
+    let latin1 = tmp.path().join("latin1.txt");
+    std::fs::write(&latin1, b"caf\xe9 au lait\n").unwrap();
+    let viseme_model = seeded_model(tmp.path());
+    let script = librivox("austen-0880.txt");
+    let cases: Vec<(Vec<&str>, String)> = vec![
+        (
+            vec!["sync", arg(&clip), "--dialog", "no-such-script.txt"],
+            "cannot read the script no-such-script.txt".into(),
+        ),
+        (
+            vec!["sync", arg(&clip), "--dialog", arg(&latin1)],
+            format!(
+                "{}: the script is not UTF-8 text (byte 3 is not)",
+                latin1.display()
+            ),
+        ),
+        (
+            vec![
+                "sync",
+                arg(&clip),
+                "--dialog",
+                arg(&script),
+                "--phone-model",
+                arg(&viseme_model),
+            ],
+            format!(
+                "{} is not a phone model: it gives 12 classes",
+                viseme_model.display()
+            ),
+        ),
+    ];
+    for (args, message) in cases {
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains(&message),
+            "{args:?}: {}",
+            stderr(&out)
+        );
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn an_existing_phones_file_is_not_overwritten_unasked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let phones = tmp.path().join("take.TextGrid");
+    std::fs::write(&phones, "mine").unwrap();
+    let clip = librivox("austen-0880.flac");
+    let script = librivox("austen-0880.txt");
+    let out = run(&[
+        "sync",
+        arg(&clip),
+        "--dialog",
+        arg(&script),
+        "--phones",
+        arg(&phones),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("pass --force to overwrite"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(std::fs::read_to_string(&phones).unwrap(), "mine");
+}
+
+#[test]
+fn the_right_script_gives_phones_for_every_word() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = librivox("austen-0880.flac");
+    let script = librivox("austen-0880.txt");
+    let grid_path = tmp.path().join("take.TextGrid");
+    let tsv_path = tmp.path().join("take.tsv");
+    let Some(out) = with_builtin_phone_model(&[
+        "sync",
+        arg(&clip),
+        "--dialog",
+        arg(&script),
+        "--phones",
+        arg(&grid_path),
+    ]) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("0.00\t"));
+    let grid = read_textgrid(&grid_path).unwrap();
+    let words: Vec<&str> = grid
+        .tier("words")
+        .unwrap()
+        .intervals
+        .iter()
+        .map(|i| i.text.as_str())
+        .filter(|t| !t.is_empty())
+        .collect();
+    assert_eq!(
+        words.join(" "),
+        std::fs::read_to_string(&script).unwrap().trim()
+    );
+    let phones = grid.tier("phones").unwrap();
+    assert!(phones
+        .intervals
+        .iter()
+        .all(|p| mouthpiece_core::phones::phone_class(&p.text).is_ok()));
+    let out = run(&[
+        "sync",
+        arg(&clip),
+        "--dialog",
+        arg(&script),
+        "--phones",
+        arg(&tsv_path),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let tsv = std::fs::read_to_string(&tsv_path).unwrap();
+    assert!(tsv.starts_with("start\tend\tphone\tword\n"), "{tsv}");
+    assert_eq!(tsv.lines().count(), phones.intervals.len() + 1);
+}
+
+#[test]
+fn another_files_script_gives_the_audio_only_cues_with_a_warning() {
+    let clip = librivox("austen-0880.flac");
+    let wrong = librivox("austen-0870.txt");
+    let Some(out) = with_builtin_phone_model(&["sync", arg(&clip), "--dialog", arg(&wrong)]) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("does not match this audio"),
+        "{}",
+        stderr(&out)
+    );
+    let audio_only = run(&["sync", arg(&clip)]);
+    assert_eq!(out.stdout, audio_only.stdout);
+}
+
+#[test]
+fn dialog_auto_finds_scripts_beside_the_audio_and_names_the_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let corpus = tmp.path().join("corpus");
+    std::fs::create_dir(&corpus).unwrap();
+    for name in ["austen-0880.flac", "austen-0880.txt", "austen-0870.flac"] {
+        std::fs::copy(librivox(name), corpus.join(name)).unwrap();
+    }
+    let out_dir = tmp.path().join("cues");
+    let Some(out) = with_builtin_phone_model(&[
+        "sync",
+        arg(&corpus),
+        "--dialog-auto",
+        "--phones",
+        "textgrid",
+        "-o",
+        arg(&out_dir),
+    ]) else {
+        return;
+    };
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("austen-0870.txt beside it; lip-synced from the audio alone"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(out_dir.join("austen-0880.tsv").is_file());
+    assert!(out_dir.join("austen-0880.TextGrid").is_file());
+    assert!(out_dir.join("austen-0870.tsv").is_file());
+    assert!(
+        !out_dir.join("austen-0870.TextGrid").exists(),
+        "no script, no phones"
+    );
+}
