@@ -1,0 +1,88 @@
+//! The script side on the real dev transcripts (VCC2016 TF2, SM2 eval sentences, as printed in
+//! the books: curly quotes, punctuation, capitals): with oracle posteriors from each file's
+//! forced-aligned phones, the own script must reproduce the reference track, and another
+//! sentence's script must fall back to the audio. Skips without `../shared`.
+
+use std::path::{Path, PathBuf};
+
+use mouthpiece_align::{align, AlignConfig, Note, PhonePosteriors, Script};
+use mouthpiece_core::animator::{animate, AnimatorStyle, PhoneInterval};
+use mouthpiece_core::phones::{phone_class, PHONE_CLASSES};
+use mouthpiece_core::Viseme;
+use mouthpiece_io::corpus::read_phones;
+
+fn dev_files() -> Option<Vec<PathBuf>> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpora/vcc2016/eval");
+    if !root.is_dir() {
+        eprintln!("skipped: {} is absent", root.display());
+        return None;
+    }
+    let mut files = Vec::new();
+    for spk in ["TF2", "SM2"] {
+        let mut grids: Vec<PathBuf> = std::fs::read_dir(root.join(spk))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "TextGrid"))
+            .collect();
+        grids.sort();
+        files.extend(grids);
+    }
+    Some(files)
+}
+
+fn oracle(phones: &[PhoneInterval]) -> Vec<f32> {
+    let n = PHONE_CLASSES.len();
+    let steps = (phones.last().unwrap().end * 100.0) as usize;
+    let mut probs = vec![0.2 / (n - 1) as f32; steps * n];
+    let mut j = 0;
+    for t in 0..steps {
+        let centre = (t as f64 + 0.5) / 100.0;
+        while j + 1 < phones.len() && phones[j].end <= centre {
+            j += 1;
+        }
+        probs[t * n + phone_class(&phones[j].label).unwrap()] = 0.8;
+    }
+    probs
+}
+
+#[test]
+fn own_scripts_reproduce_the_reference_and_others_fall_back() {
+    let Some(files) = dev_files() else { return };
+    assert_eq!(files.len(), 108);
+    let (mut same, mut frames, mut unknown, mut mismatched) = (0, 0, 0, 0);
+    for (i, grid) in files.iter().enumerate() {
+        let truth = read_phones(grid).unwrap();
+        let probs = oracle(&truth);
+        let posteriors = PhonePosteriors::new(PHONE_CLASSES.len(), 10.0, &probs).unwrap();
+        let own = Script::parse(&std::fs::read_to_string(grid.with_extension("txt")).unwrap());
+        unknown += own
+            .notes
+            .iter()
+            .filter(|n| matches!(n, Note::UnknownWord { .. }))
+            .count();
+        let a = align(&own, &posteriors, &AlignConfig::default());
+        let reference = animate(&truth, 24, AnimatorStyle::Default).unwrap().frames;
+        let audio_only = vec![Viseme::REST; reference.len()];
+        let mine = a.visemes(&audio_only, 24);
+        same += mine.iter().zip(&reference).filter(|(a, b)| a == b).count();
+        frames += reference.len();
+        // Another sentence by the same speaker.
+        let other = &files[if i % 54 == 53 { i - 53 } else { i + 1 }];
+        let wrong = Script::parse(&std::fs::read_to_string(other.with_extension("txt")).unwrap());
+        let b = align(&wrong, &posteriors, &AlignConfig::default());
+        if b.notes
+            .iter()
+            .any(|n| matches!(n, Note::ScriptMismatch { .. }))
+        {
+            mismatched += 1;
+        }
+    }
+    let agreement = same as f64 / frames as f64;
+    eprintln!(
+        "dev set, oracle posteriors: {same} of {frames} frames as the reference ({:.1}%); \
+         {unknown} script words guessed; {mismatched} of 108 wrong scripts refused whole",
+        100.0 * agreement
+    );
+    assert!(agreement >= 0.95, "{agreement}");
+    assert!(mismatched >= 100, "{mismatched} of 108");
+}
