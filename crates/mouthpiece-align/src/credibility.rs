@@ -1,7 +1,7 @@
-//! Where the alignment can be trusted. Each step's aligned phone is compared with the best
-//! phone of that step (an unconstrained phone loop's choice): a correct script's path stays
-//! close to it, a word the speaker did not say, an ad-lib forced into a pause or another
-//! file's script does not. Words and pauses are judged by their mean deficit per step.
+//! Where the alignment can be trusted. The script's path is compared with the best path of a
+//! free phone loop (any phone after any other, the same minimum duration): a correct script's
+//! path stays close to it; a word the speaker did not say, an ad-lib forced into a pause or
+//! another file's script does not. Words and pauses are judged by their mean deficit per step.
 
 use crate::{AlignConfig, AlignedPhone};
 
@@ -14,12 +14,14 @@ pub struct TimeRange {
     pub end: f64,
 }
 
-/// Per step: the best log-probability minus the aligned phone's (≥ 0).
-pub fn deficits(log_probs: &[f32], classes: &[u8], n: usize) -> Vec<f32> {
+/// Per step: the log-probability of the free phone loop's phone minus the aligned phone's.
+/// Both paths keep the minimum phone duration, so a correct script's path stays near the loop's
+/// (locally it may even beat it), and a wrong one falls far below it.
+pub fn deficits(log_probs: &[f32], aligned: &[u8], free: &[u8], n: usize) -> Vec<f32> {
     log_probs
         .chunks_exact(n)
-        .zip(classes)
-        .map(|(row, &c)| row.iter().copied().fold(f32::NEG_INFINITY, f32::max) - row[c as usize])
+        .zip(aligned.iter().zip(free))
+        .map(|(row, (&a, &f))| row[f as usize] - row[a as usize])
         .collect()
 }
 

@@ -68,6 +68,34 @@ impl Graph {
         g
     }
 
+    /// The free phone loop: any phone (silence included) after any other, each at least
+    /// `min_phone_steps` long; the unconstrained best path the script's path is judged against.
+    pub fn phone_loop(classes: usize, min_phone_steps: usize) -> Graph {
+        let mut g = Graph::default();
+        // Every phone's first state follows every phone's last: the last states are known
+        // once the chains are laid out, so the entries are filled in afterwards.
+        let chains: Vec<(u32, u32)> = (0..classes as u8)
+            .map(|class| g.segment(class, None, min_phone_steps, &[]))
+            .collect();
+        let ends: Vec<u32> = chains.iter().map(|c| c.1).collect();
+        let mut preds = Vec::with_capacity(g.preds.len() + classes * classes);
+        let mut states = g.states.clone();
+        for (s, state) in states.iter_mut().enumerate() {
+            let old = g.preds_of(s).to_vec();
+            state.preds_start = preds.len() as u32;
+            if chains.iter().any(|c| c.0 as usize == s) {
+                preds.extend_from_slice(&ends);
+            }
+            preds.extend(old);
+            state.preds_len = (preds.len() as u32 - state.preds_start) as u8;
+        }
+        g.states = states;
+        g.preds = preds;
+        g.starts = chains.iter().map(|c| c.0).collect();
+        g.ends = ends;
+        g
+    }
+
     /// Appends a chain of `steps` states; returns its first and last state.
     fn segment(&mut self, class: u8, word: Option<u32>, steps: usize, entry: &[u32]) -> (u32, u32) {
         let segment = self.segments.len() as u32;

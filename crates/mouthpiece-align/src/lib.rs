@@ -41,7 +41,7 @@ pub struct AlignConfig {
     /// The shortest a phone may be, in model steps (3 = 30 ms).
     pub min_phone_steps: usize,
     /// A word or pause is credible when its aligned phones are, on average per step, at most
-    /// this far (natural log) below the best phone of each step.
+    /// this far (natural log) below the free phone loop's best path.
     pub max_deficit: f32,
     /// Below this share of credible speech the whole file is animated from the audio alone.
     pub min_credible_share: f64,
@@ -144,7 +144,16 @@ pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignCo
     let classes: Vec<u8> = path.iter().map(|&s| g.states[s as usize].class).collect();
     let segments: Vec<u32> = path.iter().map(|&s| g.states[s as usize].segment).collect();
     alignment.phones = phone_runs(&g, &segments, &classes, &log_probs, step_s);
-    let deficits = credibility::deficits(&log_probs, &classes, PHONE_CLASSES.len());
+    let free_loop = graph::Graph::phone_loop(PHONE_CLASSES.len(), config.min_phone_steps);
+    let free: Vec<u8> = viterbi::best_path(&free_loop, &log_probs, PHONE_CLASSES.len(), steps)
+        .map(|path| {
+            path.iter()
+                .map(|&s| free_loop.states[s as usize].class)
+                .collect()
+        })
+        // The loop fits wherever the script did (its shortest path is one phone).
+        .unwrap_or_else(|| classes.clone());
+    let deficits = credibility::deficits(&log_probs, &classes, &free, PHONE_CLASSES.len());
     let verdict = credibility::judge(&alignment.phones, &deficits, step_s, config);
     alignment.words = script
         .words
