@@ -30,11 +30,8 @@ fn dev_files() -> Option<Vec<PathBuf>> {
     Some(files)
 }
 
-fn oracle(phones: &[PhoneInterval]) -> Vec<f32> {
-    noisy_oracle(phones, 0.0)
-}
-
-/// Like a real phone model's output, roughly: on `confused` of the steps another phone (drawn
+/// Oracle posteriors: with `confused` 0, 0.8 on each step's true phone. Otherwise, like a real
+/// phone model's output, roughly: on `confused` of the steps another phone (drawn
 /// by a seeded generator) is likelier than the true one (0.5 against 0.3), elsewhere the true
 /// phone has 0.6 and a random other 0.2; the rest is spread.
 fn noisy_oracle(phones: &[PhoneInterval], confused: f64) -> Vec<f32> {
