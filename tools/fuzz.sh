@@ -40,7 +40,11 @@ printf '\x01127.0.0.1:7890\xffhttp://localhost:7890\xffBearer fuzz-token+1/%%\xf
   > fuzz/corpus/ws_message/seed-handshake
 { printf '\x02'; head -c 80 fixtures/audio/clip-16k.wav; } > fuzz/corpus/ws_message/seed-event
 
-targets=(audio_decode cue_files textgrid papagayo model_file engine_push ws_message)
+mkdir -p fuzz/corpus/script_align
+cp fixtures/librivox/*.txt fuzz/corpus/script_align/
+printf 'In 1984 [laughs] Zorbane said \xe2\x80\x9cdon\xe2\x80\x99t\xe2\x80\x9d (aside {beat]) 3.5%% 21st' > fuzz/corpus/script_align/seed-odd
+
+targets=(audio_decode cue_files textgrid papagayo model_file engine_push ws_message script_align)
 (cd fuzz && cargo fuzz build -O)
 failed=0
 for t in "${targets[@]}"; do

@@ -32,6 +32,24 @@ fn with_builtin_phone_model(args: &[&str]) -> Option<Output> {
     Some(out)
 }
 
+/// `mouthpiece sync CLIP --dialog SCRIPT --phones PHONES`.
+fn sync_with_phones(clip: &Path, script: &Path, phones: &Path) -> Output {
+    run(&[
+        "sync",
+        arg(clip),
+        "--dialog",
+        arg(script),
+        "--phones",
+        arg(phones),
+    ])
+}
+
+/// The run succeeded and warned with `text`.
+fn succeeds_warning(out: &Output, text: &str) {
+    assert!(out.status.success(), "{}", stderr(out));
+    assert!(stderr(out).contains(text), "{}", stderr(out));
+}
+
 #[test]
 fn refused_combinations_exit_2_before_any_audio_is_read() {
     let tmp = tempfile::tempdir().unwrap();
@@ -150,14 +168,7 @@ fn an_existing_phones_file_is_not_overwritten_unasked() {
     std::fs::write(&phones, "mine").unwrap();
     let clip = librivox("austen-0880.flac");
     let script = librivox("austen-0880.txt");
-    let out = run(&[
-        "sync",
-        arg(&clip),
-        "--dialog",
-        arg(&script),
-        "--phones",
-        arg(&phones),
-    ]);
+    let out = sync_with_phones(&clip, &script, &phones);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(
         stderr(&out).contains("pass --force to overwrite"),
@@ -204,14 +215,7 @@ fn the_right_script_gives_phones_for_every_word() {
         .intervals
         .iter()
         .all(|p| mouthpiece_core::phones::phone_class(&p.text).is_ok()));
-    let out = run(&[
-        "sync",
-        arg(&clip),
-        "--dialog",
-        arg(&script),
-        "--phones",
-        arg(&tsv_path),
-    ]);
+    let out = sync_with_phones(&clip, &script, &tsv_path);
     assert!(out.status.success(), "{}", stderr(&out));
     let tsv = std::fs::read_to_string(&tsv_path).unwrap();
     assert!(tsv.starts_with("start\tend\tphone\tword\n"), "{tsv}");
@@ -225,12 +229,7 @@ fn another_files_script_gives_the_audio_only_cues_with_a_warning() {
     let Some(out) = with_builtin_phone_model(&["sync", arg(&clip), "--dialog", arg(&wrong)]) else {
         return;
     };
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert!(
-        stderr(&out).contains("does not match this audio"),
-        "{}",
-        stderr(&out)
-    );
+    succeeds_warning(&out, "does not match this audio");
     let audio_only = run(&["sync", arg(&clip)]);
     assert_eq!(out.stdout, audio_only.stdout);
 }
@@ -255,11 +254,9 @@ fn dialog_auto_finds_scripts_beside_the_audio_and_names_the_missing() {
     ]) else {
         return;
     };
-    assert!(out.status.success(), "{}", stderr(&out));
-    assert!(
-        stderr(&out).contains("austen-0870.txt beside it; lip-synced from the audio alone"),
-        "{}",
-        stderr(&out)
+    succeeds_warning(
+        &out,
+        "austen-0870.txt beside it; lip-synced from the audio alone",
     );
     assert!(out_dir.join("austen-0880.tsv").is_file());
     assert!(out_dir.join("austen-0880.TextGrid").is_file());

@@ -70,46 +70,34 @@ pub fn write_phone_table(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::labels::{Interval, Tier, TierKind};
+    use crate::labels::TierKind;
 
     #[test]
     fn phones_with_their_words() {
-        let tier = |name: &str, items: &[(f64, f64, &str)]| Tier {
-            name: name.into(),
-            kind: TierKind::Interval,
-            xmin: 0.0,
-            xmax: 0.5,
-            intervals: items
-                .iter()
-                .map(|&(start, end, text)| Interval {
-                    start,
-                    end,
-                    text: text.into(),
-                })
-                .collect(),
+        let tier = |name: &str, items: &[(f64, f64, &str)]| {
+            crate::labels::textgrid_write::tests::tier(name, TierKind::Interval, items)
         };
-        let grid = TextGrid {
-            xmin: 0.0,
-            xmax: 0.5,
-            tiers: vec![
-                tier("words", &[(0.0, 0.1, ""), (0.1, 0.4, "hi"), (0.4, 0.5, "")]),
-                tier(
-                    "phones",
-                    &[
-                        (0.0, 0.1, "sil"),
-                        (0.1, 0.2, "HH"),
-                        (0.2, 0.4, "AY"),
-                        (0.4, 0.5, "sil"),
-                    ],
-                ),
-            ],
-        };
+        let grid = crate::labels::textgrid_write::tests::grid(vec![
+            tier(
+                "words",
+                &[(0.0, 0.1, ""), (0.1, 0.4, "hi"), (0.4, 1.25, "")],
+            ),
+            tier(
+                "phones",
+                &[
+                    (0.0, 0.1, "sil"),
+                    (0.1, 0.2, "HH"),
+                    (0.2, 0.4, "AY"),
+                    (0.4, 1.25, "sil"),
+                ],
+            ),
+        ]);
         let mut bytes = Vec::new();
         write_phone_table(&grid, PhoneFormat::Tsv, &mut bytes).unwrap();
         assert_eq!(
             String::from_utf8(bytes).unwrap(),
             "start\tend\tphone\tword\n0.000\t0.100\tsil\t\n0.100\t0.200\tHH\thi\n\
-             0.200\t0.400\tAY\thi\n0.400\t0.500\tsil\t\n"
+             0.200\t0.400\tAY\thi\n0.400\t1.250\tsil\t\n"
         );
         assert_eq!(
             PhoneFormat::from_path(Path::new("a.TEXTGRID")),

@@ -50,11 +50,12 @@ fn quoted(text: &str) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::labels::{read_textgrid_str, Interval, Tier};
 
-    fn tier(name: &str, kind: TierKind, items: &[(f64, f64, &str)]) -> Tier {
+    /// A tier over 0–1.25 s of `(start, end, text)` items.
+    pub(crate) fn tier(name: &str, kind: TierKind, items: &[(f64, f64, &str)]) -> Tier {
         Tier {
             name: name.into(),
             kind,
@@ -71,25 +72,30 @@ mod tests {
         }
     }
 
-    #[test]
-    fn reads_back_what_it_wrote() {
-        let grid = TextGrid {
+    /// A grid over 0–1.25 s.
+    pub(crate) fn grid(tiers: Vec<Tier>) -> TextGrid {
+        TextGrid {
             xmin: 0.0,
             xmax: 1.25,
-            tiers: vec![
-                tier(
-                    "words",
-                    TierKind::Interval,
-                    &[(0.0, 0.1, ""), (0.1, 0.73, "say \"hi\""), (0.73, 1.25, "")],
-                ),
-                tier(
-                    "phones",
-                    TierKind::Interval,
-                    &[(0.0, 0.1, "sil"), (0.1, 1.25, "AY")],
-                ),
-                tier("marks", TierKind::Point, &[(0.3, 0.3, "beat")]),
-            ],
-        };
+            tiers,
+        }
+    }
+
+    #[test]
+    fn reads_back_what_it_wrote() {
+        let grid = grid(vec![
+            tier(
+                "words",
+                TierKind::Interval,
+                &[(0.0, 0.1, ""), (0.1, 0.73, "say \"hi\""), (0.73, 1.25, "")],
+            ),
+            tier(
+                "phones",
+                TierKind::Interval,
+                &[(0.0, 0.1, "sil"), (0.1, 1.25, "AY")],
+            ),
+            tier("marks", TierKind::Point, &[(0.3, 0.3, "beat")]),
+        ]);
         let mut bytes = Vec::new();
         write_textgrid(&grid, &mut bytes).unwrap();
         let text = String::from_utf8(bytes).unwrap();
