@@ -266,3 +266,63 @@ fn dialog_auto_finds_scripts_beside_the_audio_and_names_the_missing() {
         "no script, no phones"
     );
 }
+
+/// The real phone model on files with known phone times: six dev recordings (TF2, SM2) with
+/// their transcripts; the aligned phone boundaries against the corpus's forced alignment.
+/// Skips without `../shared` or without a built-in phone model.
+#[test]
+fn the_phone_model_finds_the_corpus_phone_times() {
+    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpora/vcc2016/eval");
+    if !dev.is_dir() {
+        eprintln!("skipped: {} is absent", dev.display());
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let mut errors_ms = Vec::new();
+    for (spk, id) in [
+        ("TF2", "200001"),
+        ("TF2", "200020"),
+        ("TF2", "200040"),
+        ("SM2", "200005"),
+        ("SM2", "200025"),
+        ("SM2", "200050"),
+    ] {
+        let audio = dev.join(spk).join(format!("{id}.flac"));
+        let grid_path = tmp.path().join(format!("{spk}-{id}.TextGrid"));
+        let script = audio.with_extension("txt");
+        let Some(out) = with_builtin_phone_model(&[
+            "sync",
+            arg(&audio),
+            "--dialog",
+            arg(&script),
+            "--phones",
+            arg(&grid_path),
+        ]) else {
+            return;
+        };
+        assert!(out.status.success(), "{}", stderr(&out));
+        let truth = read_textgrid(&audio.with_extension("TextGrid")).unwrap();
+        let bounds: Vec<f64> = truth
+            .tier("phones")
+            .unwrap()
+            .intervals
+            .iter()
+            .map(|i| i.start)
+            .collect();
+        let mine = read_textgrid(&grid_path).unwrap();
+        for p in &mine.tier("phones").unwrap().intervals[1..] {
+            let nearest = bounds
+                .iter()
+                .map(|b| (b - p.start).abs())
+                .fold(f64::INFINITY, f64::min);
+            errors_ms.push(nearest * 1000.0);
+        }
+    }
+    errors_ms.sort_by(f64::total_cmp);
+    let median = errors_ms[errors_ms.len() / 2];
+    eprintln!(
+        "{} phone boundaries: median {median:.0} ms from the corpus's",
+        errors_ms.len()
+    );
+    assert!(median <= 25.0, "median boundary error {median} ms");
+}
