@@ -7,7 +7,11 @@
 #   another  each file given another sentence's script (the fallback must hold).
 # The sync batch summaries give the speed (one core: RAYON_NUM_THREADS=1; "× real time"
 # includes decoding, the engine, the phone model and the alignment).
-#   tools/eval-dialog.sh [--phone-model FILE]     (default: the built-in phone model)
+#   MODEL=VISEME_MODEL tools/eval-dialog.sh [--phone-model FILE]
+# Held-out figures need models trained without the dev speakers: MODEL names the audio-only
+# viseme model (tools/train-default-model.sh writes target/default-model/trainsplit.safetensors;
+# the built-in model has heard TF2 and SM2), --phone-model a train-split phone model. Without
+# them the built-in models are used, and eval warns that the speakers overlap.
 # Needs ../shared (VCC2016, research licence).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,6 +21,8 @@ out=${OUT:-target/eval-dialog}
 rm -rf "$out" && mkdir -p "$out"
 cargo build --release -p mouthpiece
 mp=target/release/mouthpiece
+model=()
+[ -n "${MODEL:-}" ] && model=(--model "$MODEL")
 
 for spk in TF2 SM2; do
   mkdir -p "$out/own/$spk"
@@ -28,13 +34,13 @@ python3 tools/damage_script.py "$out/own" "$out/another" --another
 for script in own damaged another; do
   for spk in TF2 SM2; do
     echo "== $script $spk" >&2
-    RAYON_NUM_THREADS=1 $mp sync "$out/$script/$spk" --dialog-auto "$@" \
+    RAYON_NUM_THREADS=1 $mp sync "$out/$script/$spk" --dialog-auto "${model[@]}" "$@" \
       -o "$out/cues-$script/$spk" 2> "$out/sync-$script-$spk.log" || true
     tail -n 1 "$out/sync-$script-$spk.log" >&2
   done
 done
 
 # The engine's row is the audio-only baseline on the same files.
-$mp eval "$corpus/eval" --speakers TF2,SM2 \
+$mp eval "$corpus/eval" --speakers TF2,SM2 "${model[@]}" \
   --compare "$out/cues-own" --compare "$out/cues-damaged" --compare "$out/cues-another" \
   --compare "$shared/reference/rhubarb/vcc2016/dialog/eval" | tee "$out/eval.txt"
