@@ -22,7 +22,8 @@ use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
 use crate::model_source::load_model;
-use crate::transcript::{load_phone_model, read_script};
+use crate::model_source::load_phone_model;
+use crate::transcript::read_script;
 
 /// The Rhubarb release whose command line this answers.
 pub const RHUBARB_VERSION: &str = "1.14.0";
