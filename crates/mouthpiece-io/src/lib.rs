@@ -14,7 +14,9 @@ pub mod corpus;
 pub mod cues;
 pub mod labels;
 
-pub use audio::{decode_audio, load_audio, stream_audio, Audio, AudioError, AudioInfo};
+pub use audio::{
+    decode_audio, load_audio, stream_audio, stream_samples, Audio, AudioError, AudioInfo,
+};
 pub use cues::{
     read_cues, read_cues_file, sample_at_frames, validate_shapes, write_cues, Cue, CueError,
     CueFormat, CueTrack, ReadOptions, WriteOptions,

@@ -224,6 +224,35 @@ pub fn stream_reader<R: Read + Send + Sync>(
     stream_source(Box::new(ReadOnlySource::new(stream)), &input, &mut on_block)
 }
 
+/// Checks, downmixes and resamples audio already in memory (`interleaved` frames of `channels`
+/// samples at `rate`) exactly as a decoded file's samples are: the same errors (NaN, a bad rate,
+/// no samples), warnings and 16 kHz blocks, so a host that decodes audio itself (a game engine's
+/// buffer, a numpy array) gets the cues the file would give. `name` is used in messages.
+pub fn stream_samples(
+    interleaved: &[f32],
+    rate: u32,
+    channels: usize,
+    name: &str,
+    mut on_block: impl FnMut(&[f32]),
+) -> Result<AudioInfo, AudioError> {
+    if channels == 0 || interleaved.len() % channels != 0 {
+        return Err(AudioError::NotAudio {
+            name: name.into(),
+            detail: format!(
+                "{} samples are not a whole number of frames of {channels} channels",
+                interleaved.len()
+            ),
+        });
+    }
+    let mut stage = Stage::new(name);
+    stage.push(interleaved, rate, channels, &mut on_block)?;
+    let report = decode::DecodeReport {
+        warnings: Vec::new(),
+        incomplete: false,
+    };
+    stage.finish(report, &mut on_block)
+}
+
 /// What is known of an input before decoding.
 struct Input<'a> {
     /// Its first bytes (up to [`source::HEAD_LEN`]).

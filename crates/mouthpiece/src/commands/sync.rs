@@ -9,10 +9,11 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mouthpiece_core::{EngineConfig, LipSync, Model, Viseme, VisemeEvent, VisemeSet};
-use mouthpiece_io::audio::{stream_audio, stream_reader, AudioInfo};
+use mouthpiece_core::{EngineConfig, LipSync, Model, Viseme, VisemeSet};
+use mouthpiece_io::audio::{stream_audio, stream_reader, AudioError, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
-use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
+use mouthpiece_io::cues::{write_cues, CueFormat, WriteOptions};
+use mouthpiece_sync::{sync_stream, SyncError, SyncOptions};
 use rayon::prelude::*;
 
 use crate::exit::usage;
@@ -97,11 +98,16 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     let inputs = expand_inputs(&args.inputs)?;
     let targets = plan_targets(&args, format, inputs)?;
     let model = load_model(args.model.as_deref())?;
+    let options = SyncOptions {
+        fps: args.fps,
+        set: args.set,
+        allow_incomplete: args.allow_incomplete,
+    };
+    // A model the engine cannot run fails once, before any file is decoded.
     let engine = EngineConfig {
         fps: args.fps,
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
-    // A model the engine cannot run fails once, before any file is decoded.
     LipSync::new(&model, engine)?;
     let started = Instant::now();
     let progress = progress_bar(targets.len(), args.quiet);
@@ -109,7 +115,7 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     let results: Vec<Result<()>> = targets
         .par_iter()
         .map(|(source, target)| {
-            let result = sync_one(&args, format, &model, engine, source, target).map(|seconds| {
+            let result = sync_one(&args, format, &model, &options, source, target).map(|seconds| {
                 audio_seconds.fetch_add((seconds * 1000.0) as usize, Ordering::Relaxed);
             });
             progress.inc(1);
@@ -348,54 +354,33 @@ fn source_name(source: &Source) -> String {
 }
 
 /// Decodes the source block by block into `on_block`.
-fn stream_source(source: &Source, on_block: impl FnMut(&[f32])) -> Result<AudioInfo> {
-    Ok(match source {
-        Source::File(path) => stream_audio(path, on_block)?,
+fn stream_source(
+    source: &Source,
+    on_block: &mut dyn FnMut(&[f32]),
+) -> Result<AudioInfo, AudioError> {
+    match source {
+        Source::File(path) => stream_audio(path, on_block),
         // Stdin is not seekable; symphonia reads it through a buffer.
         Source::Stdin => stream_reader(
             std::io::BufReader::new(std::io::stdin()),
             None,
             STDIN_NAME,
             on_block,
-        )?,
-    })
+        ),
+    }
 }
 
-/// Lip-syncs one file and writes its cues; returns the audio's duration in seconds.
-///
-/// The audio streams from the decoder into the engine block by block, so memory does not grow
-/// with the file's length (only the cue list does, a few bytes per cue). Nothing is written
-/// until the whole file has decoded cleanly.
+/// Lip-syncs one file (the pipeline of `mouthpiece_sync`, which the bindings run too) and
+/// writes its cues; returns the audio's duration in seconds. Nothing is written until the whole
+/// file has decoded cleanly.
 fn sync_one(
     args: &SyncArgs,
     format: CueFormat,
     model: &Model,
-    engine: EngineConfig,
+    options: &SyncOptions,
     source: &Source,
     target: &Target,
 ) -> Result<f64> {
-    let mut lipsync = LipSync::new(model, engine)?;
-    let mut cues = CueStarts::new(args.set);
-    let mut on_event = |event: &VisemeEvent<'_>| cues.push(event);
-    let audio = stream_source(source, |block| lipsync.push(block, &mut on_event))?;
-    if audio.incomplete && !args.allow_incomplete {
-        bail!(
-            "{}; nothing was written: pass --allow-incomplete to lip-sync the part that decodes",
-            audio
-                .warnings
-                .iter()
-                .map(|w| without_action(w))
-                .collect::<Vec<_>>()
-                .join("; ")
-        );
-    }
-    // Each warning names the file.
-    for warning in &audio.warnings {
-        if !args.quiet {
-            eprintln!("warning: {warning}");
-        }
-    }
-    lipsync.finish(&mut on_event);
     let sound_file = match source {
         Source::Stdin => STDIN_NAME.to_string(),
         Source::File(path) => path
@@ -403,21 +388,28 @@ fn sync_one(
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
     };
-    let rest = args.set.shape(Viseme::REST);
-    // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
-    let starts = if audio.silent {
-        vec![(0.0, rest)]
-    } else {
-        cues.into_starts()
+    let synced = match sync_stream(model, options, sound_file, |on_block| {
+        stream_source(source, on_block)
+    }) {
+        Err(SyncError::Incomplete { reasons }) => bail!(
+            "{reasons}; nothing was written: pass --allow-incomplete to lip-sync the part that \
+             decodes"
+        ),
+        other => other?,
     };
-    let track = CueTrack::from_starts(sound_file, audio.duration_s, starts);
+    // Each warning names the file.
+    for warning in &synced.audio.warnings {
+        if !args.quiet {
+            eprintln!("warning: {warning}");
+        }
+    }
     let options = WriteOptions {
         dat_fps: args.fps,
         dat_preston_blair: args.dat_preston_blair,
-        rest_shape: rest,
+        rest_shape: args.set.shape(Viseme::REST),
     };
     let mut bytes = Vec::new();
-    write_cues(&track, format, &options, &mut bytes)?;
+    write_cues(&synced.track, format, &options, &mut bytes)?;
     match target {
         Target::Stdout => std::io::stdout()
             .lock()
@@ -426,43 +418,5 @@ fn sync_one(
         Target::File(path) => std::fs::write(path, &bytes)
             .with_context(|| format!("cannot write {}", path.display()))?,
     }
-    Ok(audio.duration_s)
-}
-
-/// A decoder warning without what the decoder does about it ("using what is there"), which is
-/// only true when the partial audio is used.
-fn without_action(warning: &str) -> &str {
-    warning
-        .rsplit_once("; using ")
-        .map_or(warning, |(what, _)| what)
-}
-
-/// Cue starts from frame events, gathered as the events come: a cue wherever the shape, in the
-/// output chart, changes. The first cue is at 0 (a clip shorter than one frame is one rest cue).
-struct CueStarts {
-    set: VisemeSet,
-    starts: Vec<(f64, &'static str)>,
-}
-
-impl CueStarts {
-    fn new(set: VisemeSet) -> CueStarts {
-        CueStarts {
-            set,
-            starts: Vec::new(),
-        }
-    }
-
-    fn push(&mut self, event: &VisemeEvent<'_>) {
-        let shape = self.set.shape(event.viseme);
-        if self.starts.last().is_none_or(|&(_, prev)| prev != shape) {
-            self.starts.push((event.time, shape));
-        }
-    }
-
-    fn into_starts(mut self) -> Vec<(f64, &'static str)> {
-        if self.starts.is_empty() {
-            self.starts.push((0.0, self.set.shape(Viseme::REST)));
-        }
-        self.starts
-    }
+    Ok(synced.audio.duration_s)
 }

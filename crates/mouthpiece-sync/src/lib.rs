@@ -1,0 +1,21 @@
+//! # mouthpiece-sync
+//!
+//! Offline lip sync as a library: what `mouthpiece sync`, the C library (`mouthpiece-capi`) and
+//! the Python package (`bindings/python`) all run, so that they give the same cues for the same
+//! file.
+//!
+//! - [`model`]: the model to run, the one built into the library or a model file.
+//! - [`pipeline`]: audio (a file, a decoder's blocks or a buffer) through the engine into a
+//!   [`CueTrack`](mouthpiece_io::CueTrack) in a chosen mouth chart.
+//!
+//! Nothing here prints: warnings come back as data ([`Synced::audio`]'s `warnings`), errors as
+//! [`SyncError`], each naming the file.
+
+pub mod model;
+pub mod pipeline;
+
+pub use model::{builtin_model, load_model, ModelSourceError};
+pub use pipeline::{
+    first_bad_sample, sync_buffer, sync_file, sync_stream, CueStarts, SyncError, SyncOptions,
+    Synced,
+};
