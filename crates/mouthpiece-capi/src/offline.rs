@@ -1,0 +1,246 @@
+//! Whole files: decoding, lip-syncing a file into cue-file text, and cue files from streamed
+//! events.
+
+use std::ffi::{c_char, CString};
+use std::path::Path;
+
+use mouthpiece_core::{Viseme, VisemeSet};
+use mouthpiece_io::audio::load_audio;
+use mouthpiece_io::cues::{cues_to_string, CueFormat, CueTrack, WriteOptions};
+use mouthpiece_sync::{sync_file, CueStarts, SyncOptions};
+
+use crate::model::{builtin, MpModel};
+use crate::status::{
+    guard, infallible, non_null, non_null_mut, utf8, write_out, Failure, MpStatus,
+};
+use crate::{frame_rate, viseme_set, MpEvent};
+
+/// A cue file format, byte-compatible with Rhubarb Lip Sync 1.14. Functions take it as a
+/// `uint32_t`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MpCueFormat {
+    /// `start<TAB>shape` lines, then the end time with the rest shape.
+    Tsv = 0,
+    /// Rhubarb's JSON.
+    Json = 1,
+    /// Rhubarb's XML.
+    Xml = 2,
+    /// Moho / OpenToonz switch data, frames at the fps given.
+    Dat = 3,
+}
+
+/// The format an `MpCueFormat` value names.
+fn cue_format(format: u32) -> Result<CueFormat, Failure> {
+    [
+        (MpCueFormat::Tsv, CueFormat::Tsv),
+        (MpCueFormat::Json, CueFormat::Json),
+        (MpCueFormat::Xml, CueFormat::Xml),
+        (MpCueFormat::Dat, CueFormat::Dat),
+    ]
+    .into_iter()
+    .find(|&(c, _)| c as u32 == format)
+    .map(|(_, format)| format)
+    .ok_or_else(|| {
+        Failure::new(
+            MpStatus::InvalidArgument,
+            format!("cue format {format} is not an MpCueFormat (0 to 3)"),
+        )
+    })
+}
+
+/// Decoded audio: mono samples at 16 kHz. Free with mp_audio_free.
+#[repr(C)]
+#[derive(Debug)]
+pub struct MpAudio {
+    /// `len` samples, nominally in [-1, 1].
+    pub samples: *mut f32,
+    /// The number of samples.
+    pub len: usize,
+    /// Always 16000.
+    pub sample_rate: u32,
+    /// The clip's duration in seconds.
+    pub duration: f64,
+}
+
+/// Decodes the audio file at `path` (WAV, FLAC, MP3, Ogg Vorbis; any rate and channel count)
+/// to 16 kHz mono into `*out`, as `mouthpiece sync` decodes it. A truncated or damaged file
+/// is refused.
+#[no_mangle]
+pub extern "C" fn mp_audio_load(path: *const c_char, out: *mut MpAudio) -> MpStatus {
+    guard(|| {
+        let path = utf8(path, "path")?;
+        let audio = load_audio(Path::new(path)).map_err(|e| Failure::new(MpStatus::Audio, e))?;
+        if audio.incomplete {
+            return Err(Failure::new(MpStatus::Audio, audio.warnings.join("; ")));
+        }
+        let samples = Box::into_raw(audio.samples.into_boxed_slice());
+        write_out(
+            out,
+            "out",
+            MpAudio {
+                len: samples.len(),
+                samples: samples.cast(),
+                sample_rate: audio.sample_rate,
+                duration: audio.duration_s,
+            },
+        )
+    })
+}
+
+/// Frees the samples of audio from mp_audio_load and zeroes it (NULL or freed audio is ignored).
+#[no_mangle]
+pub extern "C" fn mp_audio_free(audio: *mut MpAudio) {
+    // SAFETY: NULL or audio filled by mp_audio_load.
+    let Some(audio) = (unsafe { audio.as_mut() }) else {
+        return;
+    };
+    if !audio.samples.is_null() {
+        let slice = std::ptr::slice_from_raw_parts_mut(audio.samples, audio.len);
+        // SAFETY: the boxed slice made by mp_audio_load, freed once (the pointer is cleared).
+        drop(unsafe { Box::from_raw(slice) });
+    }
+    audio.samples = std::ptr::null_mut();
+    audio.len = 0;
+}
+
+/// Lip-syncs the audio file at `path` and writes the cue file `mouthpiece sync` writes for it
+/// (`--fps fps --set set -f format`, `set` an MpVisemeSet, `format` an MpCueFormat) into `*out`, a NUL-terminated string to free with
+/// mp_string_free. `model` NULL runs the built-in model.
+#[no_mangle]
+pub extern "C" fn mp_sync_file(
+    model: *const MpModel,
+    path: *const c_char,
+    fps: u32,
+    set: u32,
+    format: u32,
+    out: *mut *mut c_char,
+) -> MpStatus {
+    guard(|| {
+        let path = utf8(path, "path")?;
+        let format = cue_format(format)?;
+        let options = SyncOptions {
+            fps: frame_rate(fps),
+            set: viseme_set(set)?,
+            allow_incomplete: false,
+        };
+        // SAFETY: NULL or a model from this library.
+        let synced = match unsafe { model.as_ref() } {
+            Some(model) => sync_file(&model.0, Path::new(path), &options),
+            None => sync_file(&builtin()?, Path::new(path), &options),
+        }
+        .map_err(|e| Failure::new(MpStatus::Audio, e))?;
+        let text = write_track(&synced.track, options.set, format, fps)?;
+        write_out(out, "out", text.into_raw())
+    })
+}
+
+/// Frees a string from this library (NULL is ignored).
+#[no_mangle]
+pub extern "C" fn mp_string_free(text: *mut c_char) {
+    if !text.is_null() {
+        // SAFETY: a string from CString::into_raw in this module, freed once.
+        drop(unsafe { CString::from_raw(text) });
+    }
+}
+
+/// Gathers streamed events into cues (opaque), for writing a cue file of a stream.
+pub struct MpTrack {
+    set: VisemeSet,
+    starts: CueStarts,
+}
+
+/// A new, empty track naming shapes in chart `set` (an MpVisemeSet). Free it with
+/// mp_track_free.
+#[no_mangle]
+pub extern "C" fn mp_track_new(set: u32, out: *mut *mut MpTrack) -> MpStatus {
+    guard(|| {
+        let set = viseme_set(set)?;
+        let track = MpTrack {
+            set,
+            starts: CueStarts::new(set),
+        };
+        write_out(out, "out", Box::into_raw(Box::new(track)))
+    })
+}
+
+/// Adds the frame `event` (events in order, as mp_engine_pull returns them).
+#[no_mangle]
+pub extern "C" fn mp_track_push(track: *mut MpTrack, event: *const MpEvent) -> MpStatus {
+    guard(|| {
+        let track = non_null_mut(track, "track")?;
+        let event = non_null(event, "event")?;
+        let viseme = Viseme::from_index(event.viseme as usize).ok_or_else(|| {
+            Failure::new(
+                MpStatus::InvalidArgument,
+                format!("viseme {} is not a viseme id", event.viseme),
+            )
+        })?;
+        track.starts.push(&mouthpiece_core::VisemeEvent {
+            frame: event.frame,
+            time: event.time,
+            viseme,
+            probabilities: &event.probabilities,
+        });
+        Ok(())
+    })
+}
+
+/// Writes the track's cues, for a clip of `duration` seconds called `sound_file` (UTF-8, may be
+/// NULL; JSON and XML record it), as a cue file in `format` (an MpCueFormat; DAT at `fps`) into
+/// `*out`, a
+/// string to free with mp_string_free. For a stream that ran through an engine at `fps`, this
+/// is what `mouthpiece sync` writes for the same audio.
+#[no_mangle]
+pub extern "C" fn mp_track_write(
+    track: *const MpTrack,
+    duration: f64,
+    sound_file: *const c_char,
+    format: u32,
+    fps: u32,
+    out: *mut *mut c_char,
+) -> MpStatus {
+    guard(|| {
+        let track = non_null(track, "track")?;
+        let format = cue_format(format)?;
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(Failure::new(
+                MpStatus::InvalidArgument,
+                format!("duration {duration} is not a length in seconds"),
+            ));
+        }
+        let sound_file = match sound_file.is_null() {
+            true => "",
+            false => utf8(sound_file, "sound_file")?,
+        };
+        let starts = track.starts.clone().into_starts();
+        let cues = CueTrack::from_starts(sound_file, duration, starts);
+        let text = write_track(&cues, track.set, format, fps)?;
+        write_out(out, "out", text.into_raw())
+    })
+}
+
+/// Frees a track (NULL is ignored).
+#[no_mangle]
+pub extern "C" fn mp_track_free(track: *mut MpTrack) {
+    if !track.is_null() {
+        // SAFETY: `track` came from mp_track_new and is freed once.
+        infallible((), || drop(unsafe { Box::from_raw(track) }));
+    }
+}
+
+fn write_track(
+    track: &CueTrack,
+    set: VisemeSet,
+    format: CueFormat,
+    fps: u32,
+) -> Result<CString, Failure> {
+    let options = WriteOptions {
+        dat_fps: frame_rate(fps),
+        dat_preston_blair: false,
+        rest_shape: set.shape(Viseme::REST),
+    };
+    let text =
+        cues_to_string(track, format, &options).map_err(|e| Failure::new(MpStatus::Cues, e))?;
+    CString::new(text).map_err(|e| Failure::new(MpStatus::Cues, e))
+}
