@@ -157,8 +157,9 @@ enum MpStatus mp_audio_load(const char *path, struct MpAudio *out);
 void mp_audio_free(struct MpAudio *audio);
 
 // Lip-syncs the audio file at `path` and writes the cue file `mouthpiece sync` writes for it
-// (`--fps fps --set set -f format`, `set` an MpVisemeSet, `format` an MpCueFormat) into `*out`, a NUL-terminated string to free with
-// mp_string_free. `model` NULL runs the built-in model.
+// (`--fps fps --set set -f format`; `set` is an MpVisemeSet, `format` an MpCueFormat) into
+// `*out`, a NUL-terminated string to free with mp_string_free. `model` NULL runs the built-in
+// model.
 enum MpStatus mp_sync_file(const struct MpModel *model,
                            const char *path,
                            uint32_t fps,
@@ -180,7 +181,8 @@ enum MpStatus mp_track_push(struct MpTrack *track, const struct MpEvent *event);
 // NULL; JSON and XML record it), as a cue file in `format` (an MpCueFormat; DAT at `fps`) into
 // `*out`, a
 // string to free with mp_string_free. For a stream that ran through an engine at `fps`, this
-// is what `mouthpiece sync` writes for the same audio.
+// is what `mouthpiece sync` writes for the same audio, except for audio under -60 dBFS
+// throughout, which `mouthpiece sync` (and mp_sync_file) write as one rest cue.
 enum MpStatus mp_track_write(const struct MpTrack *track,
                              double duration,
                              const char *sound_file,

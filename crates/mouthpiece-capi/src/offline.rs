@@ -105,8 +105,9 @@ pub extern "C" fn mp_audio_free(audio: *mut MpAudio) {
 }
 
 /// Lip-syncs the audio file at `path` and writes the cue file `mouthpiece sync` writes for it
-/// (`--fps fps --set set -f format`, `set` an MpVisemeSet, `format` an MpCueFormat) into `*out`, a NUL-terminated string to free with
-/// mp_string_free. `model` NULL runs the built-in model.
+/// (`--fps fps --set set -f format`; `set` is an MpVisemeSet, `format` an MpCueFormat) into
+/// `*out`, a NUL-terminated string to free with mp_string_free. `model` NULL runs the built-in
+/// model.
 #[no_mangle]
 pub extern "C" fn mp_sync_file(
     model: *const MpModel,
@@ -190,7 +191,8 @@ pub extern "C" fn mp_track_push(track: *mut MpTrack, event: *const MpEvent) -> M
 /// NULL; JSON and XML record it), as a cue file in `format` (an MpCueFormat; DAT at `fps`) into
 /// `*out`, a
 /// string to free with mp_string_free. For a stream that ran through an engine at `fps`, this
-/// is what `mouthpiece sync` writes for the same audio.
+/// is what `mouthpiece sync` writes for the same audio, except for audio under -60 dBFS
+/// throughout, which `mouthpiece sync` (and mp_sync_file) write as one rest cue.
 #[no_mangle]
 pub extern "C" fn mp_track_write(
     track: *const MpTrack,

@@ -135,8 +135,8 @@ pub struct DeviceInfo {
     pub channels: Option<u16>,
     pub sample_format: Option<String>,
     pub is_default: bool,
-    /// A capture device a user would pick (see [`is_microphone`]); the others are ALSA
-    /// plugins, outputs and devices that offer no input configuration.
+    /// A capture device a user would pick (see `is_microphone` in this module); the others are
+    /// ALSA plugins, outputs and devices that offer no input configuration.
     pub is_microphone: bool,
 }
 

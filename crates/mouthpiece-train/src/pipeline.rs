@@ -87,8 +87,8 @@ pub struct TrainReport {
 }
 
 /// Prepares this process for training: sets the number of threads candle's matrix products use
-/// (gemm on the global rayon pool) and keeps freed memory for reuse (see
-/// [`keep_freed_memory`]). Call it once, before any other thread is started, since it sets
+/// (gemm on the global rayon pool) and keeps freed memory for reuse (see `keep_freed_memory` in
+/// this module). Call it once, before any other thread is started, since it sets
 /// `RAYON_NUM_THREADS`, which candle reads on every product.
 pub fn configure_process(threads: usize) {
     let threads = threads.max(1);
