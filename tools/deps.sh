@@ -4,9 +4,11 @@
 # OBS page test (which skips without it), and Blender with NumPy (for its `aud` module) for
 # the Blender add-on test (tools/blender-addon-test.sh; skips without them). apt's output
 # goes to stderr: stdout stays for what the callers print.
+# tools/test-bindings.sh (the C library and the Python package) needs valgrind and
+# python3-venv; its abi3 wheel needs no Python headers.
 set -euo pipefail
 command -v cargo >/dev/null || { echo "Rust (cargo) is required: https://rustup.rs" >&2; exit 1; }
-packages=(pkg-config libasound2-dev chromium)
+packages=(pkg-config libasound2-dev chromium valgrind python3-venv)
 # Blender's recommended packages are not needed headless.
 no_recommends=(blender python3-numpy)
 missing() {

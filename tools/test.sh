@@ -5,3 +5,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/deps.sh
 cargo test --workspace --release "$@"
+# The C library and the Python package, built from the same target/ (skips locally without
+# its tools; fails under CI).
+tools/test-bindings.sh
