@@ -67,6 +67,16 @@ same_cues() { # PROGRAM [ARGS...]: its stdout equals `mouthpiece sync`'s
 check "C example, streamed in 10 ms blocks, prints mouthpiece sync's cues" same_cues "$work/sync" "$clip"
 check "C example, mp_sync_file, prints mouthpiece sync's cues" same_cues "$work/sync" --offline "$clip"
 check "C example linked statically" same_cues "$work/sync-static" "$clip"
+header_is_cxx() { # the header compiles as C++ (extern "C"), for C++ hosts
+  # shellcheck disable=SC2046
+  printf '#include <mouthpiece.h>\nint main() { return mp_version() == nullptr; }\n' |
+    c++ -std=c++11 -Wall -Werror -x c++ $(pkg-config --cflags mouthpiece) -fsyntax-only -
+}
+if command -v c++ >/dev/null; then
+  check "the header compiles as C++" header_is_cxx
+else
+  echo "test-bindings: note: no c++ on PATH; the header's C++ check is left out" >&2
+fi
 names_the_missing_file() {
   ! "$work/sync" "$work/missing.flac" >/dev/null 2>"$work/err.log" &&
     grep -q "missing.flac: file not found" "$work/err.log"
