@@ -1,0 +1,134 @@
+//! The models a lip sync runs: a model file, or the one built into the library. Lip-sync
+//! (viseme) models drive the engine; phone models are transcript mode's acoustics.
+
+use std::path::{Path, PathBuf};
+
+use mouthpiece_core::{Model, ModelError, ModelOutputs};
+
+// `build.rs` embeds `models/default.safetensors` and `models/phones.safetensors` when they exist
+// at build time.
+#[cfg(builtin_model)]
+const BUILTIN: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_MODEL")));
+#[cfg(not(builtin_model))]
+const BUILTIN: Option<&[u8]> = None;
+
+#[cfg(builtin_phone_model)]
+const BUILTIN_PHONES: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_PHONE_MODEL")));
+#[cfg(not(builtin_phone_model))]
+const BUILTIN_PHONES: Option<&[u8]> = None;
+
+/// Why a model could not be had.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelSourceError {
+    /// The model file could not be read.
+    #[error("cannot read model file {}: {detail}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// What reading it said.
+        detail: std::io::Error,
+    },
+    /// The file was read but is not a model file.
+    #[error("{} is not a usable model file: {detail}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        detail: ModelError,
+    },
+    /// A model of the other kind (a phone model where a lip-sync model is needed, or back).
+    #[error(
+        "{} is not a {} model: it gives {} classes ({}); {} needs a {} model",
+        path.display(), kind(*wanted), got.classes(), kind(*got), use_of(*wanted), kind(*wanted)
+    )]
+    WrongKind {
+        /// The file.
+        path: PathBuf,
+        /// What it is.
+        got: ModelOutputs,
+        /// What was needed.
+        wanted: ModelOutputs,
+    },
+    /// The built-in model does not load (a build from a damaged checkout).
+    #[error("the built-in {} model is corrupt: {detail}", kind(*outputs))]
+    BuiltinCorrupt {
+        /// Which built-in model.
+        outputs: ModelOutputs,
+        /// What is wrong with it.
+        detail: ModelError,
+    },
+    /// This build has no built-in model of that kind.
+    #[error(
+        "no {} model is built into this library (models/{}.safetensors was absent at build \
+         time); pass a model file",
+        kind(*.0), builtin_file(*.0)
+    )]
+    NoBuiltin(ModelOutputs),
+}
+
+fn kind(outputs: ModelOutputs) -> &'static str {
+    match outputs {
+        ModelOutputs::Visemes => "lip-sync",
+        ModelOutputs::Phones => "phone",
+    }
+}
+
+fn use_of(outputs: ModelOutputs) -> &'static str {
+    match outputs {
+        ModelOutputs::Visemes => "lip sync",
+        ModelOutputs::Phones => "transcript mode",
+    }
+}
+
+fn builtin_file(outputs: ModelOutputs) -> &'static str {
+    match outputs {
+        ModelOutputs::Visemes => "default",
+        ModelOutputs::Phones => "phones",
+    }
+}
+
+/// Loads the lip-sync model file at `path`, or the built-in one when `path` is `None`.
+pub fn load_model(path: Option<&Path>) -> Result<Model, ModelSourceError> {
+    load(path, ModelOutputs::Visemes)
+}
+
+/// Loads the phone model file at `path` (transcript mode), or the built-in one when `path` is
+/// `None`.
+pub fn load_phone_model(path: Option<&Path>) -> Result<Model, ModelSourceError> {
+    load(path, ModelOutputs::Phones)
+}
+
+/// The lip-sync model built into the library (`models/default.safetensors` at build time).
+pub fn builtin_model() -> Result<Model, ModelSourceError> {
+    load(None, ModelOutputs::Visemes)
+}
+
+fn load(path: Option<&Path>, wanted: ModelOutputs) -> Result<Model, ModelSourceError> {
+    let Some(path) = path else {
+        let builtin = match wanted {
+            ModelOutputs::Visemes => BUILTIN,
+            ModelOutputs::Phones => BUILTIN_PHONES,
+        };
+        let bytes = builtin.ok_or(ModelSourceError::NoBuiltin(wanted))?;
+        return Model::from_bytes(bytes).map_err(|detail| ModelSourceError::BuiltinCorrupt {
+            outputs: wanted,
+            detail,
+        });
+    };
+    let bytes = std::fs::read(path).map_err(|detail| ModelSourceError::Read {
+        path: path.to_path_buf(),
+        detail,
+    })?;
+    let model = Model::from_bytes(&bytes).map_err(|detail| ModelSourceError::Invalid {
+        path: path.to_path_buf(),
+        detail,
+    })?;
+    match model.outputs() == wanted {
+        true => Ok(model),
+        false => Err(ModelSourceError::WrongKind {
+            path: path.to_path_buf(),
+            got: model.outputs(),
+            wanted,
+        }),
+    }
+}
