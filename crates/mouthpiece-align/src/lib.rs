@@ -144,14 +144,8 @@ pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignCo
     let classes: Vec<u8> = path.iter().map(|&s| g.states[s as usize].class).collect();
     let segments: Vec<u32> = path.iter().map(|&s| g.states[s as usize].segment).collect();
     alignment.phones = phone_runs(&g, &segments, &classes, &log_probs, step_s);
-    let free_loop = graph::Graph::phone_loop(PHONE_CLASSES.len(), config.min_phone_steps);
-    let free: Vec<u8> = viterbi::best_path(&free_loop, &log_probs, PHONE_CLASSES.len(), steps)
-        .map(|path| {
-            path.iter()
-                .map(|&s| free_loop.states[s as usize].class)
-                .collect()
-        })
-        // The loop fits wherever the script did (its shortest path is one phone).
+    // The loop fits wherever the script did (its shortest path is one phone).
+    let free = free_loop_classes(&log_probs, steps, config.min_phone_steps)
         .unwrap_or_else(|| classes.clone());
     let deficits = credibility::deficits(&log_probs, &classes, &free, PHONE_CLASSES.len());
     let verdict = credibility::judge(&alignment.phones, &deficits, step_s, config);
@@ -178,6 +172,17 @@ pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignCo
     }
     alignment.fallback = verdict.regions;
     alignment
+}
+
+/// Each step's phone on the free phone loop's best path.
+fn free_loop_classes(log_probs: &[f32], steps: usize, min_phone_steps: usize) -> Option<Vec<u8>> {
+    let free_loop = graph::Graph::phone_loop(PHONE_CLASSES.len(), min_phone_steps);
+    let path = viterbi::best_path(&free_loop, log_probs, PHONE_CLASSES.len(), steps)?;
+    Some(
+        path.iter()
+            .map(|&s| free_loop.states[s as usize].class)
+            .collect(),
+    )
 }
 
 /// The aligned path as phones: a run of steps in one segment is one phone.
