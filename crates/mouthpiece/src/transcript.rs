@@ -5,12 +5,9 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use mouthpiece_align::{align, AlignConfig, Alignment, PhonePosteriors, Script};
-use mouthpiece_core::model::lstm::{softmax, Lstm};
-use mouthpiece_core::phones::PHONE_CLASSES;
-use mouthpiece_core::{extract_features, Model, Viseme};
+use mouthpiece_core::posteriors::posteriors;
+use mouthpiece_core::{Model, Viseme};
 use mouthpiece_io::labels::{Interval, TextGrid, Tier, TierKind};
-
-use crate::model_source::load_model;
 
 /// Reads a script file: UTF-8 text (a byte-order mark is allowed).
 pub fn read_script(path: &Path) -> Result<Script> {
@@ -27,68 +24,12 @@ pub fn read_script(path: &Path) -> Result<Script> {
     Ok(Script::parse(text.strip_prefix('\u{feff}').unwrap_or(text)))
 }
 
-/// The phone model: `path`, or the built-in one; a model of other classes (a viseme model)
-/// is refused here, before any audio is decoded.
-pub fn load_phone_model(path: Option<&Path>) -> Result<Model> {
-    let Some(path) = path else {
-        bail!(
-            "transcript mode needs a phone model, and none is built into this binary yet; pass \
-             one with --phone-model FILE"
-        );
-    };
-    let model = load_model(Some(path))?;
-    let classes = model.weights().classes;
-    if classes != PHONE_CLASSES.len() {
-        bail!(
-            "{} is not a phone model: it gives {classes} classes (a viseme model gives 12), and \
-             transcript mode needs {} (silence + CMUdict's 39 phones)",
-            path.display(),
-            PHONE_CLASSES.len()
-        );
-    }
-    Ok(model)
-}
-
 /// Aligns `script` to 16 kHz `samples` through `phone_model`.
 pub fn align_samples(phone_model: &Model, script: &Script, samples: &[f32]) -> Result<Alignment> {
-    let (classes, probs) = phone_posteriors(phone_model, samples)?;
-    let posteriors = PhonePosteriors::new(classes, phone_model.step_ms(), &probs)
+    let p = posteriors(phone_model, samples)?;
+    let posteriors = PhonePosteriors::new(p.classes, p.step_ms, &p.probs)
         .context("the phone model cannot be used for transcript mode")?;
     Ok(align(script, &posteriors, &AlignConfig::default()))
-}
-
-/// Per-step class probabilities over the whole file, the temporal shift undone (the last
-/// `shift` steps repeat the last feature frame).
-// Stands in for `mouthpiece_core::posteriors::posteriors` until the phone model lands in core.
-fn phone_posteriors(model: &Model, samples: &[f32]) -> Result<(usize, Vec<f32>)> {
-    let features = extract_features(&model.metadata().features, samples)?;
-    let lstm = Lstm::new(model.weights());
-    let classes = lstm.classes();
-    let mut state = lstm.new_state();
-    let (mut x, mut logits, mut row) = (
-        vec![0.0; features.dim],
-        vec![0.0; classes],
-        vec![0.0; classes],
-    );
-    let mut probs = Vec::with_capacity(features.frames * classes);
-    let last = features.frames.saturating_sub(1);
-    for t in 0..features.frames + model.shift() {
-        let frame = &features.data[t.min(last) * features.dim..][..features.dim];
-        for (((x, f), m), s) in x
-            .iter_mut()
-            .zip(frame)
-            .zip(model.norm_mean())
-            .zip(model.norm_std())
-        {
-            *x = (f - m) / s;
-        }
-        lstm.step(&mut state, &x, &mut logits);
-        if t >= model.shift() {
-            softmax(&logits, &mut row);
-            probs.extend_from_slice(&row);
-        }
-    }
-    Ok((classes, probs))
 }
 
 /// Cue starts (a cue wherever the shape changes) from one viseme per frame.

@@ -25,7 +25,7 @@ fn arg(p: &Path) -> &str {
 /// note) when it does not.
 fn with_builtin_phone_model(args: &[&str]) -> Option<Output> {
     let out = run(args);
-    if stderr(&out).contains("none is built into this binary yet") {
+    if stderr(&out).contains("no phone model is built into this binary") {
         eprintln!("skipped: this binary has no built-in phone model");
         return None;
     }
@@ -144,7 +144,7 @@ fn bad_scripts_and_models_are_named_and_exit_1() {
                 arg(&viseme_model),
             ],
             format!(
-                "{} is not a phone model: it gives 12 classes",
+                "{} is a lip-sync (viseme) model where a phone model is needed",
                 viseme_model.display()
             ),
         ),

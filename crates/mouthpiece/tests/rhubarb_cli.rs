@@ -557,7 +557,10 @@ fn the_dialog_file_is_read_and_a_missing_phone_model_announced() {
     assert_eq!(warning["log"]["level"], "Warn");
     let message = warning["log"]["message"].as_str().unwrap();
     assert!(message.contains("dialog file is not used"), "{message}");
-    assert!(message.contains("is not a phone model"), "{message}");
+    assert!(
+        message.contains("where a phone model is needed"),
+        "{message}"
+    );
     assert_eq!(
         with_script.stdout,
         run(&[]).stdout,

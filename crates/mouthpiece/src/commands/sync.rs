@@ -17,9 +17,9 @@ use rayon::prelude::*;
 
 use crate::exit::usage;
 use crate::fps::parse_fps;
-use crate::model_source::load_model;
+use crate::model_source::{load_model, load_phone_model};
 use crate::progress::progress_bar;
-use mouthpiece::transcript::{self, load_phone_model, read_script};
+use mouthpiece::transcript::{self, read_script};
 use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
 
 #[derive(Args)]

@@ -21,8 +21,8 @@ use std::process::ExitCode;
 use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
-use crate::model_source::load_model;
-use crate::transcript::{load_phone_model, read_script};
+use crate::model_source::{load_model, load_phone_model};
+use crate::transcript::read_script;
 
 /// The Rhubarb release whose command line this answers.
 pub const RHUBARB_VERSION: &str = "1.14.0";
