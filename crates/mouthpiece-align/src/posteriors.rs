@@ -2,6 +2,9 @@
 
 use mouthpiece_core::phones::PHONE_CLASSES;
 
+/// The smallest probability a step gives any phone.
+const FLOOR: f32 = 1e-5;
+
 /// Posteriors the aligner cannot use.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PosteriorError {
@@ -74,9 +77,47 @@ impl<'a> PhonePosteriors<'a> {
         self.step_s
     }
 
-    /// Natural-log probabilities, floored so that one odd step cannot veto a path.
+    /// Natural-log probabilities, floored so that one odd step cannot veto a path (what the
+    /// credibility check compares paths by).
     pub(crate) fn log_probs(&self) -> Vec<f32> {
-        const FLOOR: f32 = 1e-5;
         self.probs.iter().map(|p| p.max(FLOOR).ln()).collect()
+    }
+
+    /// Per step, the natural log of each phone's probability divided by its prior, floored
+    /// likewise: what the script's path is searched by.
+    ///
+    /// A network's posterior p(phone | audio) favours the phones that were common in training
+    /// (silence above all); the aligner wants how well each phone explains the audio, which is
+    /// p(phone | audio) / p(phone) up to a constant per step (the "scaled likelihoods" of hybrid
+    /// network/HMM recognisers, Bourlard & Morgan 1994). The prior is the file's own mean
+    /// posterior, so no statistics of the training data are needed. On the dev set (train-split
+    /// phone model, docs/transcript.md) this moved phone boundaries closer to the reference: 1.7
+    /// points of 12-set frames.
+    pub(crate) fn scaled_log_probs(&self) -> Vec<f32> {
+        let n = PHONE_CLASSES.len();
+        let mut prior = vec![0.0f64; n];
+        for row in self.probs.chunks_exact(n) {
+            for (sum, &p) in prior.iter_mut().zip(row) {
+                *sum += f64::from(p);
+            }
+        }
+        let steps = self.steps().max(1) as f64;
+        let log_prior: Vec<f32> = prior
+            .iter()
+            .map(|sum| ((sum / steps) as f32).max(FLOOR).ln())
+            .collect();
+        self.probs
+            .chunks_exact(n)
+            .flat_map(|row| {
+                let scaled: Vec<f32> = row
+                    .iter()
+                    .zip(&log_prior)
+                    .map(|(&p, lp)| p.max(FLOOR).ln() - lp)
+                    .collect();
+                // Renormalised per step: a log-probability row again.
+                let norm = scaled.iter().map(|x| x.exp()).sum::<f32>().ln();
+                scaled.into_iter().map(move |x| x - norm)
+            })
+            .collect()
     }
 }

@@ -219,7 +219,10 @@ const MODELS: &[(&str, Option<&str>)] = &[
         "zero-std.safetensors",
         Some("normalisation std must be positive (dimension 5)"),
     ),
-    ("rhubarb-visemes.safetensors", Some("inconsistent model: outputs must be")),
+    (
+        "rhubarb-visemes.safetensors",
+        Some("inconsistent model: unknown output set \"rhubarb\""),
+    ),
 ];
 
 /// `sync --model BAD` and `info --model BAD` name the file and the problem, exit 1 and write

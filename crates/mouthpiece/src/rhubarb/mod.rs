@@ -21,8 +21,7 @@ use std::process::ExitCode;
 use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
-use crate::model_source::load_model;
-use crate::model_source::load_phone_model;
+use crate::model_source::{load_model, load_phone_model};
 use crate::transcript::read_script;
 
 /// The Rhubarb release whose command line this answers.
