@@ -12,7 +12,7 @@ use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
 use crate::model::lstm::softmax;
 use crate::model::{Lstm, LstmState, Model};
-use crate::resample::{BlockResampler, ResampleError, MIN_BLOCK};
+use crate::resample::{BlockResampler, ResampleError};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
 /// Output frame rates animation tools use (12: film animated on twos; 50: PAL fields).
@@ -124,7 +124,7 @@ impl LipSync {
         }
         let features = &model.metadata().features;
         // The block the file path uses too, so a microphone gives the samples a file would.
-        let resampler = BlockResampler::new(config.input_rate, features.sample_rate, MIN_BLOCK)?;
+        let resampler = BlockResampler::new(config.input_rate, features.sample_rate)?;
         let steps_per_second = features.sample_rate / features.hop as u32;
         Ok(LipSync {
             resampler,

@@ -1,11 +1,11 @@
 //! Sample-rate conversion: the one resampler of the microphone path (inside [`LipSync`]) and the
 //! file path (`mouthpiece-io`), rubato's synchronous FFT resampler fed fixed blocks.
 //!
-//! Input is gathered into blocks of [`block_len`] samples, so the resampler sees the same blocks
-//! whatever the caller's chunking; the resampler's delay is dropped from the start of its output,
-//! so output sample 0 is at the time of input sample 0. Both paths use the same block length,
-//! which is why a microphone and a file give identical samples for the same audio; only the file
-//! path [flushes](BlockResampler::finish) its tail.
+//! Input is gathered into blocks of [`block_len`] samples (about 10 ms), so the resampler sees
+//! the same blocks whatever the caller's chunking; the resampler's delay is dropped from the
+//! start of its output, so output sample 0 is at the time of input sample 0. Both paths use the
+//! same block length, which is why a microphone and a file give identical samples for the same
+//! audio; only the file path [flushes](BlockResampler::finish) its tail.
 //!
 //! [`LipSync`]: crate::LipSync
 
@@ -17,9 +17,12 @@ pub const MIN_INPUT_RATE: u32 = 4_000;
 /// Highest accepted input rate; anything above is almost certainly a broken header.
 pub const MAX_INPUT_RATE: u32 = 384_000;
 
-/// The smallest block, in input samples, that the resampler is given: rubato's suggested chunk,
-/// long enough for a steep anti-aliasing filter.
-pub const MIN_BLOCK: usize = 1024;
+/// The shortest block the resampler is given, as a fraction of a second of input: 10 ms, an
+/// audio callback's usual size. A microphone's sample waits up to a block for its block to fill
+/// and half a block in the filter, so the block is the resampler's latency: a performer's
+/// latency matters more than the steeper filter of a longer block (rubato suggests 1024 samples,
+/// which cost 32 ms at 48 kHz and 60 ms at 44.1 kHz).
+const MIN_BLOCK_PER_SECOND: u32 = 100;
 
 /// Why a rate cannot be converted.
 #[derive(Debug, thiserror::Error)]
@@ -46,14 +49,20 @@ fn sanitize(x: f32) -> f32 {
     }
 }
 
-/// The block length, in input samples, for converting `from` Hz to `to` Hz: a whole, even number
-/// of the smallest blocks that fit the ratio, at least `min_block` long.
+/// The block length, in input samples, for converting `from` Hz to `to` Hz: the shortest whole,
+/// even number of the smallest blocks that fit the ratio lasting at least 10 ms (48 kHz: 480
+/// samples → 160; 44.1 kHz: 882 → 320, as 441 → 160 is odd).
+pub fn block_len(from: u32, to: u32) -> usize {
+    even_block_len(from, to, from.div_ceil(MIN_BLOCK_PER_SECOND) as usize)
+}
+
+/// A whole, even number of the smallest blocks that fit the ratio, at least `min_block` long.
 ///
 /// rubato's filter is centred on input sample `floor(n_in / 2)` while it reports (and we trim) a
 /// delay of `floor(n_out / 2)` output samples. The two agree exactly only when both block sizes
 /// are even; otherwise the output lags or leads by up to half a sample (0.18 samples for 441-
 /// sample blocks at 44.1 kHz, 0.5 at 96 kHz).
-pub fn block_len(from: u32, to: u32, min_block: usize) -> usize {
+fn even_block_len(from: u32, to: u32, min_block: usize) -> usize {
     let g = gcd(from, to);
     let min_in = (from / g) as usize;
     let blocks = min_block.max(1).div_ceil(min_in);
@@ -78,7 +87,7 @@ pub fn output_len(len: u64, from: u32, to: u32) -> u64 {
 /// Returns a copy when the rates are equal.
 pub fn resample(samples: &[f32], from: u32, to: u32) -> Result<Vec<f32>, ResampleError> {
     let mut out = Vec::with_capacity(output_len(samples.len() as u64, from, to) as usize);
-    let mut resampler = BlockResampler::new(from, to, MIN_BLOCK)?;
+    let mut resampler = BlockResampler::new(from, to)?;
     resampler.push(samples, &mut |block| out.extend_from_slice(block));
     resampler.finish(&mut |block| out.extend_from_slice(block));
     Ok(out)
@@ -108,16 +117,15 @@ struct FftBlocks {
 }
 
 impl BlockResampler {
-    /// A resampler from `from` Hz to `to` Hz whose blocks are [`block_len`]`(from, to,
-    /// min_block)` long (a longer block: a steeper filter, and more delay).
-    pub fn new(from: u32, to: u32, min_block: usize) -> Result<Self, ResampleError> {
+    /// A resampler from `from` Hz to `to` Hz whose blocks are [`block_len`]`(from, to)` long.
+    pub fn new(from: u32, to: u32) -> Result<Self, ResampleError> {
         if !(MIN_INPUT_RATE..=MAX_INPUT_RATE).contains(&from) {
             return Err(ResampleError::Rate(from));
         }
         let fft = if from == to {
             None
         } else {
-            Some(FftBlocks::new(from, to, block_len(from, to, min_block))?)
+            Some(FftBlocks::new(from, to, block_len(from, to))?)
         };
         Ok(BlockResampler {
             fft,
@@ -255,8 +263,8 @@ mod tests {
     #[test]
     fn blocks_are_even_on_both_sides() {
         for from in [8_000, 11_025, 22_050, 44_056, 44_100, 48_000, 96_000] {
-            for min_block in [1, 160, 441, MIN_BLOCK] {
-                let n_in = block_len(from, TO, min_block);
+            for min_block in [1, 160, 441, 1024, from as usize / 100] {
+                let n_in = even_block_len(from, TO, min_block);
                 let n_out = n_in * TO as usize / from as usize;
                 assert!(n_in >= min_block, "{from} Hz: {n_in} < {min_block}");
                 assert_eq!(n_out * from as usize, n_in * TO as usize, "{from} Hz");
@@ -266,17 +274,19 @@ mod tests {
                 );
             }
         }
-        assert_eq!(block_len(44_100, TO, 441), 882);
-        assert_eq!(block_len(44_100, TO, MIN_BLOCK), 1764);
-        assert_eq!(block_len(48_000, TO, MIN_BLOCK), 1026);
+        assert_eq!(block_len(48_000, TO), 480);
+        assert_eq!(block_len(44_100, TO), 882);
+        assert_eq!(block_len(96_000, TO), 960);
+        assert_eq!(block_len(8_000, TO), 80);
     }
 
     /// The delays docs/live.md states: a block of buffering plus half a block of filter.
     #[test]
     fn delays_are_a_block_and_a_half() {
-        let delay = |from| BlockResampler::new(from, TO, MIN_BLOCK).unwrap().delay_ms();
-        assert!((delay(48_000) - 32.0625).abs() < 1e-9, "{}", delay(48_000));
-        assert!((delay(44_100) - 60.0).abs() < 1e-9, "{}", delay(44_100));
+        let delay = |from| BlockResampler::new(from, TO).unwrap().delay_ms();
+        assert!((delay(48_000) - 15.0).abs() < 1e-9, "{}", delay(48_000));
+        assert!((delay(44_100) - 30.0).abs() < 1e-9, "{}", delay(44_100));
+        assert!((delay(96_000) - 15.0).abs() < 1e-9, "{}", delay(96_000));
     }
 
     #[test]
@@ -319,15 +329,12 @@ mod tests {
         let input = sine(100.0, TO, 100);
         assert_eq!(resample(&input, TO, TO).unwrap(), input);
         assert!(resample(&[], 44_100, TO).unwrap().is_empty());
-        assert_eq!(
-            BlockResampler::new(TO, TO, MIN_BLOCK).unwrap().delay_ms(),
-            0.0
-        );
+        assert_eq!(BlockResampler::new(TO, TO).unwrap().delay_ms(), 0.0);
     }
 
     /// The whole-clip reference: one `process_all` call, cut to `output_len`.
     fn whole_clip(samples: &[f32], rate: u32) -> Vec<f32> {
-        let block = block_len(rate, TO, MIN_BLOCK);
+        let block = block_len(rate, TO);
         let mut resampler =
             Fft::<f32>::new(rate as usize, TO as usize, block, 1, FixedSync::Both).unwrap();
         let input = InterleavedSlice::new(samples, 1, samples.len()).unwrap();
@@ -344,7 +351,7 @@ mod tests {
     #[test]
     fn chunked_is_identical_to_the_whole_clip() {
         for rate in [8_000, 22_050, 44_100, 48_000, 96_000] {
-            let block = block_len(rate, TO, MIN_BLOCK);
+            let block = block_len(rate, TO);
             for len in [1, 2, 100, block - 1, block, block + 1, 3 * block + 17] {
                 let input: Vec<f32> = sine(217.0, rate, len)
                     .iter()
@@ -352,7 +359,7 @@ mod tests {
                     .map(|(k, x)| x * 0.5 + ((k * 7919) % 13) as f32 * 0.01)
                     .collect();
                 let expected = whole_clip(&input, rate);
-                let mut resampler = BlockResampler::new(rate, TO, MIN_BLOCK).unwrap();
+                let mut resampler = BlockResampler::new(rate, TO).unwrap();
                 for chunk in [1, 7, 160, 441, block, 10 * block] {
                     let mut out = Vec::new();
                     for part in input.chunks(chunk) {
@@ -375,7 +382,7 @@ mod tests {
     #[test]
     fn absurd_rates_are_rejected() {
         assert!(matches!(
-            BlockResampler::new(1_000, TO, MIN_BLOCK),
+            BlockResampler::new(1_000, TO),
             Err(ResampleError::Rate(1_000))
         ));
         assert!(resample(&[0.0; 10], 400_000, TO).is_err());

@@ -3,7 +3,7 @@
 //! 16 kHz samples, and so the same visemes.
 
 use mouthpiece_core::features::synth::speech_like;
-use mouthpiece_core::resample::{BlockResampler, MIN_BLOCK};
+use mouthpiece_core::resample::BlockResampler;
 use mouthpiece_core::{EngineConfig, LipSync, Model, OwnedVisemeEvent, SAMPLE_RATE};
 use mouthpiece_io::audio::{decode_audio, Audio};
 use mouthpiece_testkit::wav_f32;
@@ -37,7 +37,7 @@ fn microphone_and_file_give_identical_samples() {
         assert_eq!(file.sample_rate, SAMPLE_RATE);
         // The microphone path's resampler, built as the engine builds it, fed 10 ms callbacks.
         let mut live = Vec::new();
-        let mut resampler = BlockResampler::new(rate, SAMPLE_RATE, MIN_BLOCK).unwrap();
+        let mut resampler = BlockResampler::new(rate, SAMPLE_RATE).unwrap();
         for part in samples.chunks(rate as usize / 100) {
             resampler.push(part, &mut |block| live.extend_from_slice(block));
         }

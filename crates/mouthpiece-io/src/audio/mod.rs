@@ -24,7 +24,7 @@ pub use error::AudioError;
 /// The rate decoded audio has: the engine's [`SAMPLE_RATE`](mouthpiece_core::SAMPLE_RATE).
 pub use mouthpiece_core::SAMPLE_RATE as TARGET_RATE;
 
-use mouthpiece_core::resample::{BlockResampler, MIN_BLOCK};
+use mouthpiece_core::resample::BlockResampler;
 
 /// Decoded audio, mono at [`TARGET_RATE`].
 #[derive(Clone, Debug, PartialEq)]
@@ -308,12 +308,11 @@ impl<'n> Stage<'n> {
                 checks::check_rate(rate, name)?;
                 self.rate = rate;
                 self.channels = channels.max(1);
-                let resampler = BlockResampler::new(rate, TARGET_RATE, MIN_BLOCK).map_err(|e| {
-                    AudioError::Resample {
+                let resampler =
+                    BlockResampler::new(rate, TARGET_RATE).map_err(|e| AudioError::Resample {
                         name: name.into(),
                         detail: e.to_string(),
-                    }
-                })?;
+                    })?;
                 self.resampler.insert(resampler)
             }
         };
