@@ -5,6 +5,7 @@
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
+use mouthpiece_core::fps::SUPPORTED_FPS;
 use mouthpiece_core::{sync_samples, EngineConfig, LipSync, Model};
 
 const RATES: [u32; 4] = [16_000, 8_000, 44_100, 48_000];
@@ -19,8 +20,8 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let config = EngineConfig {
-        fps: [24, 25, 30, 60][selector as usize % 4],
-        input_rate: RATES[(selector as usize / 4) % RATES.len()],
+        fps: SUPPORTED_FPS[selector as usize % SUPPORTED_FPS.len()],
+        input_rate: RATES[(selector as usize / SUPPORTED_FPS.len()) % RATES.len()],
     };
     let samples: Vec<f32> = bytes
         .chunks_exact(4)

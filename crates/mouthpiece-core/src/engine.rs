@@ -10,24 +10,17 @@
 use crate::decision::decide;
 use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
+use crate::fps::{supported_fps_list, Fps, SUPPORTED_FPS};
 use crate::model::lstm::softmax;
 use crate::model::{Lstm, LstmState, Model};
 use crate::resample::{BlockResampler, ResampleError};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
-/// Output frame rates animation tools use (12: film animated on twos; 50: PAL fields).
-pub const SUPPORTED_FPS: [u32; 6] = [12, 24, 25, 30, 50, 60];
-
-/// [`SUPPORTED_FPS`] as a list in words, for messages.
-pub fn supported_fps_list() -> String {
-    SUPPORTED_FPS.map(|f| f.to_string()).join(", ")
-}
-
 /// How the engine is run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EngineConfig {
-    /// Output frame rate (24 by default; one of [`SUPPORTED_FPS`]).
-    pub fps: u32,
+    /// Output frame rate (24 by default; one of [`SUPPORTED_FPS`]; `Fps::from(30)`).
+    pub fps: Fps,
     /// Sample rate of the pushed audio; anything other than the model's rate is resampled.
     pub input_rate: u32,
 }
@@ -35,7 +28,7 @@ pub struct EngineConfig {
 impl Default for EngineConfig {
     fn default() -> Self {
         EngineConfig {
-            fps: 24,
+            fps: Fps::whole(24),
             input_rate: crate::SAMPLE_RATE,
         }
     }
@@ -45,7 +38,7 @@ impl Default for EngineConfig {
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
     #[error("unsupported output frame rate {0} fps (supported: {list})", list = supported_fps_list())]
-    Fps(u32),
+    Fps(Fps),
     #[error(transparent)]
     Features(#[from] FeatureConfigError),
     #[error(transparent)]
@@ -142,7 +135,7 @@ impl LipSync {
     }
 
     /// Output frame rate.
-    pub fn fps(&self) -> u32 {
+    pub fn fps(&self) -> Fps {
         self.decoder.filter.fps()
     }
 
@@ -169,8 +162,7 @@ impl LipSync {
     /// Ends the stream: emits the remaining frames of the audio pushed so far (every frame
     /// that starts before its end, i.e. ⌊duration · fps⌋ frames in all) and resets the engine.
     pub fn finish(&mut self, mut on_event: impl FnMut(&VisemeEvent<'_>)) {
-        let fps = self.fps() as u64;
-        self.decoder.frame_limit = self.input_samples * fps / self.input_rate as u64;
+        self.decoder.frame_limit = self.fps().frames_in(self.input_samples, self.input_rate);
         let silence = [0.0f32; 160];
         while self.decoder.frames_out < self.decoder.frame_limit {
             self.feed(&silence, &mut on_event);
@@ -238,7 +230,7 @@ impl Decoder {
         let slot = (out.step % self.probabilities.len() as u64) as usize;
         on_event(&VisemeEvent {
             frame: out.frame,
-            time: out.frame as f64 / self.filter.fps() as f64,
+            time: self.filter.fps().frame_start(out.frame),
             viseme: out.viseme,
             probabilities: &self.probabilities[slot],
         });

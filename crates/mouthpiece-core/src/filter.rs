@@ -4,6 +4,7 @@
 //! All three are streaming and causal apart from the noise filter's three-step lookahead, which
 //! [`NOISE_FILTER_LOOKAHEAD`] reports so the engine can state its latency.
 
+use crate::fps::Fps;
 use crate::viseme::Viseme;
 
 /// Steps of lookahead of the noise filter: a change must hold for the next three predictions.
@@ -57,15 +58,19 @@ impl NoiseFilter {
 /// Picks, for each output frame, the 100 Hz step that contains the frame's centre.
 #[derive(Debug, Clone)]
 pub struct FrameRateConverter {
-    fps: u32,
+    fps: Fps,
     steps_per_second: u32,
     next_frame: u64,
 }
 
 impl FrameRateConverter {
     /// `fps` must not exceed `steps_per_second` (each step yields at most one frame).
-    pub fn new(fps: u32, steps_per_second: u32) -> Self {
-        assert!(fps > 0 && fps <= steps_per_second, "fps out of range");
+    pub fn new(fps: Fps, steps_per_second: u32) -> Self {
+        assert!(
+            fps.num() > 0
+                && u64::from(fps.num()) <= u64::from(steps_per_second) * u64::from(fps.den()),
+            "fps out of range"
+        );
         FrameRateConverter {
             fps,
             steps_per_second,
@@ -73,9 +78,11 @@ impl FrameRateConverter {
         }
     }
 
-    /// The step whose interval contains the centre of frame `k`: ⌊rate·(k + ½)/fps⌋.
+    /// The step whose interval contains the centre of frame `k`: ⌊rate·(k + ½)/fps⌋, exact
+    /// for NTSC rates too (fps = num/den).
     pub fn step_of_frame(&self, k: u64) -> u64 {
-        (2 * k + 1) * self.steps_per_second as u64 / (2 * self.fps as u64)
+        (2 * k + 1) * u64::from(self.steps_per_second) * u64::from(self.fps.den())
+            / (2 * u64::from(self.fps.num()))
     }
 
     /// Takes step `step` (called for consecutive steps); returns the frame index it completes.
@@ -87,7 +94,7 @@ impl FrameRateConverter {
         Some(self.next_frame - 1)
     }
 
-    pub fn fps(&self) -> u32 {
+    pub fn fps(&self) -> Fps {
         self.fps
     }
 
@@ -149,7 +156,7 @@ pub struct FilteredFrame {
 }
 
 impl VisemeFilter {
-    pub fn new(fps: u32, steps_per_second: u32) -> Self {
+    pub fn new(fps: Fps, steps_per_second: u32) -> Self {
         VisemeFilter {
             noise: NoiseFilter::default(),
             rate: FrameRateConverter::new(fps, steps_per_second),
@@ -169,7 +176,7 @@ impl VisemeFilter {
         })
     }
 
-    pub fn fps(&self) -> u32 {
+    pub fn fps(&self) -> Fps {
         self.rate.fps()
     }
 
@@ -225,13 +232,29 @@ mod tests {
 
     #[test]
     fn frame_rate_converter_samples_step_at_frame_centre() {
-        let mut c = FrameRateConverter::new(24, 100);
+        let mut c = FrameRateConverter::new(Fps::from(24), 100);
         let steps: Vec<u64> = (0..30).filter(|&s| c.push(s).is_some()).collect();
         // Centres at 20.8, 62.5, 104.2, 145.8, 187.5, 229.2, 270.8 ms …
         assert_eq!(steps, [2, 6, 10, 14, 18, 22, 27]);
-        let mut c60 = FrameRateConverter::new(60, 100);
+        let mut c60 = FrameRateConverter::new(Fps::from(60), 100);
         let n = (0..100).filter(|&s| c60.push(s).is_some()).count();
         assert_eq!(n, 60);
+    }
+
+    /// At 29.97 fps frame k's centre is at (k + ½) · 1001/30000 s: frame 1001's at 33.4167 s,
+    /// in step 3341 (at 30 fps it would be step 3338).
+    #[test]
+    fn ntsc_frames_sample_the_step_at_their_exact_centre() {
+        let c = FrameRateConverter::new(Fps::ntsc(30), 100);
+        assert_eq!(c.step_of_frame(1001), 3341);
+        assert_eq!(
+            FrameRateConverter::new(Fps::from(30), 100).step_of_frame(1001),
+            3338
+        );
+        let mut c = FrameRateConverter::new(Fps::ntsc(30), 100);
+        // 1001 s of steps hold exactly 30 000 frames.
+        let n = (0..100_100).filter(|&s| c.push(s).is_some()).count();
+        assert_eq!(n, 30_000);
     }
 
     #[test]
@@ -246,7 +269,7 @@ mod tests {
 
     #[test]
     fn output_never_has_single_frame_runs() {
-        let mut filter = VisemeFilter::new(24, 100);
+        let mut filter = VisemeFilter::new(Fps::from(24), 100);
         // Runs of 1–8 steps of pseudo-random visemes: many pass the noise filter.
         let mut seed = 12345u64;
         let mut raw = Vec::new();

@@ -32,10 +32,10 @@
 //! # Example
 //!
 //! ```
-//! use mouthpiece_core::{EngineConfig, LipSync, Model};
+//! use mouthpiece_core::{EngineConfig, Fps, LipSync, Model};
 //!
 //! let model = Model::seeded(32, 6, 1); // a real model comes from `Model::from_bytes`
-//! let mut engine = LipSync::new(&model, EngineConfig { fps: 24, input_rate: 48_000 })?;
+//! let mut engine = LipSync::new(&model, EngineConfig { fps: Fps::from(24), input_rate: 48_000 })?;
 //! let chunk = vec![0.0f32; 480]; // 10 ms from a 48 kHz microphone
 //! for _ in 0..100 {
 //!     engine.push(&chunk, |event| println!("{:.3} s {}", event.time, event.viseme));
@@ -49,6 +49,7 @@ pub mod decision;
 pub mod engine;
 pub mod features;
 pub mod filter;
+pub mod fps;
 pub mod model;
 pub mod phones;
 pub mod resample;
@@ -59,6 +60,7 @@ pub use features::{
     extract_features, ConditionerConfig, FeatureConfig, FeatureConfigError, FeatureExtractor,
     FeatureMatrix, InputConditioner, SAMPLE_RATE,
 };
+pub use fps::Fps;
 pub use model::{Model, ModelError, ModelMetadata};
 pub use resample::{BlockResampler, ResampleError};
 pub use viseme::{MouthClass, Viseme, VisemeSet, NUM_VISEMES};

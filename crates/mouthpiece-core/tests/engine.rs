@@ -1,7 +1,7 @@
 //! The streaming engine against its offline form, and its timing rules.
 
 use mouthpiece_core::features::{extract_features, FeatureMatrix};
-use mouthpiece_core::{sync_samples, EngineConfig, LipSync, Model, OwnedVisemeEvent, Viseme};
+use mouthpiece_core::{sync_samples, EngineConfig, Fps, LipSync, Model, OwnedVisemeEvent, Viseme};
 use proptest::prelude::*;
 
 /// A deterministic speech-like test signal: voiced bursts with pauses, varying pitch and level.
@@ -102,7 +102,7 @@ fn one_event_per_frame_in_order_covering_the_clip() {
     let model = model();
     for fps in [24, 25, 30, 60] {
         let config = EngineConfig {
-            fps,
+            fps: Fps::from(fps),
             ..EngineConfig::default()
         };
         let samples = test_signal(1.37, 16_000);
@@ -111,7 +111,7 @@ fn one_event_per_frame_in_order_covering_the_clip() {
         assert_eq!(events.len(), expected, "{fps} fps");
         for (k, e) in events.iter().enumerate() {
             assert_eq!(e.frame, k as u64);
-            assert!((e.time - k as f64 / fps as f64).abs() < 1e-12);
+            assert_eq!(e.time, k as f64 / fps as f64);
             assert!((e.probabilities.iter().sum::<f32>() - 1.0).abs() < 1e-4);
         }
     }
@@ -166,12 +166,40 @@ fn latency_is_the_papers_for_its_configuration() {
     assert!((engine.latency_ms(&model) - 122.5).abs() < 1e-9);
 }
 
+/// NTSC rates are exact fractions: 29.97 fps is 30000/1001, so 34 s hold ⌊34 · 30000/1001⌋ =
+/// 1018 frames (at 30 fps: 1020), and frame 1001 starts at 1001 · 1001/30000 s.
+#[test]
+fn ntsc_frames_are_counted_and_timed_exactly() {
+    let model = model();
+    let config = EngineConfig {
+        fps: Fps::ntsc(30),
+        ..EngineConfig::default()
+    };
+    let events = sync_samples(&model, config, &test_signal(34.0, 16_000)).unwrap();
+    assert_eq!(events.len(), 1018);
+    assert_eq!(events[1001].time, 1001.0 * 1001.0 / 30000.0);
+    for (k, e) in events.iter().enumerate() {
+        assert_eq!(e.frame, k as u64);
+        assert_eq!(e.time, (k as f64 * 1001.0) / 30000.0);
+    }
+    for fps in [Fps::ntsc(24), Fps::ntsc(60)] {
+        let config = EngineConfig {
+            fps,
+            ..EngineConfig::default()
+        };
+        let n = sync_samples(&model, config, &test_signal(2.0, 16_000))
+            .unwrap()
+            .len();
+        assert_eq!(n as u64, fps.frames_in(32_000, 16_000), "{fps}");
+    }
+}
+
 #[test]
 fn unsupported_frame_rate_is_refused() {
     let err = LipSync::new(
         &model(),
         EngineConfig {
-            fps: 13,
+            fps: Fps::from(13),
             ..EngineConfig::default()
         },
     )
@@ -179,7 +207,8 @@ fn unsupported_frame_rate_is_refused() {
     .unwrap();
     assert_eq!(
         err.to_string(),
-        "unsupported output frame rate 13 fps (supported: 12, 24, 25, 30, 50, 60)"
+        "unsupported output frame rate 13 fps (supported: 12, 23.976, 24, 25, 29.97, 30, 50, 59.94, \
+         60)"
     );
 }
 

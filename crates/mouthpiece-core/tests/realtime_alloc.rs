@@ -6,7 +6,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use mouthpiece_core::features::{synth, FeatureConfig, FeatureExtractor};
-use mouthpiece_core::{EngineConfig, LipSync, Model};
+use mouthpiece_core::{EngineConfig, Fps, LipSync, Model};
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
@@ -56,7 +56,7 @@ fn engine_push_does_not_allocate() {
     for rate in [16_000, 44_100, 48_000] {
         let x = synth::speech_like(rate, 3.0, 5);
         let config = EngineConfig {
-            fps: 24,
+            fps: Fps::from(24),
             input_rate: rate,
         };
         let mut engine = LipSync::new(&model, config).unwrap();

@@ -17,7 +17,7 @@ pub mod score;
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::animator::AnimatorStyle;
-use mouthpiece_core::{sync_samples, EngineConfig, EngineError, LipSync, Model, Viseme};
+use mouthpiece_core::{sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem, SkippedFile};
 use mouthpiece_io::CueError;
@@ -162,7 +162,7 @@ pub fn evaluate_with_progress(
     progress: &(dyn Fn(&CorpusItem) + Sync),
 ) -> Result<EvalReport, EvalError> {
     let config = EngineConfig {
-        fps: opts.fps,
+        fps: Fps::from(opts.fps),
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
     if let Some(model) = model {
@@ -310,7 +310,7 @@ fn engine_outcome(
     };
     warnings.extend(audio.warnings.iter().cloned());
     let config = EngineConfig {
-        fps,
+        fps: Fps::from(fps),
         input_rate: audio.sample_rate,
     };
     let samples = match input.prepare(index, item, audio.samples) {

@@ -1,5 +1,6 @@
 //! Every cue format reads back what it wrote.
 
+use mouthpiece_core::Fps;
 use proptest::prelude::*;
 
 use mouthpiece_io::cues::{
@@ -26,7 +27,7 @@ fn track_strategy(step_cs: u32) -> impl Strategy<Value = CueTrack> {
     })
 }
 
-fn round_trip(track: &CueTrack, format: CueFormat, fps: u32) -> CueTrack {
+fn round_trip(track: &CueTrack, format: CueFormat, fps: Fps) -> CueTrack {
     let write = WriteOptions {
         dat_fps: fps,
         ..WriteOptions::default()
@@ -55,7 +56,7 @@ proptest! {
     #[test]
     fn tsv_json_xml_round_trip(track in track_strategy(1)) {
         for format in [CueFormat::Tsv, CueFormat::Json, CueFormat::Xml] {
-            let mut back = round_trip(&track, format, 24);
+            let mut back = round_trip(&track, format, Fps::from(24));
             if format == CueFormat::Tsv {
                 back.sound_file = track.sound_file.clone();
             }
@@ -74,7 +75,9 @@ proptest! {
     #[test]
     fn dat_round_trip_is_stable(
         track in track_strategy(1),
-        fps in prop::sample::select(vec![12u32, 24, 25, 30, 50, 60, 100]),
+        fps in prop::sample::select(
+            [12, 24, 25, 30, 50, 60, 100].map(Fps::from).into_iter().chain([24, 30, 60].map(Fps::ntsc)).collect::<Vec<_>>()
+        ),
     ) {
         let once = round_trip(&track, CueFormat::Dat, fps);
         let twice = round_trip(&once, CueFormat::Dat, fps);
@@ -83,7 +86,7 @@ proptest! {
             cues_to_string(&once, CueFormat::Dat, &opts).unwrap(),
             cues_to_string(&twice, CueFormat::Dat, &opts).unwrap()
         );
-        let frame = 1.0 / f64::from(fps);
+        let frame = 1.0 / fps.as_f64();
         for cue in &once.cues {
             prop_assert!(track.cues.iter().any(|c| c.shape == cue.shape
                 && (c.start - cue.start).abs() <= frame + 0.011), "{:?}", cue);
@@ -94,7 +97,7 @@ proptest! {
     /// Cues at least two frames apart all survive, in order.
     #[test]
     fn dat_keeps_cues_two_frames_apart(track in track_strategy(8)) {
-        let back = round_trip(&track, CueFormat::Dat, 25);
+        let back = round_trip(&track, CueFormat::Dat, Fps::from(25));
         let shapes = |t: &CueTrack| t.cues.iter().map(|c| c.shape.clone()).collect::<Vec<_>>();
         prop_assert_eq!(shapes(&back), shapes(&track));
     }

@@ -4,7 +4,7 @@
 
 use mouthpiece_core::features::synth::speech_like;
 use mouthpiece_core::resample::BlockResampler;
-use mouthpiece_core::{EngineConfig, LipSync, Model, OwnedVisemeEvent, SAMPLE_RATE};
+use mouthpiece_core::{EngineConfig, Fps, LipSync, Model, OwnedVisemeEvent, SAMPLE_RATE};
 use mouthpiece_io::audio::{decode_audio, Audio};
 use mouthpiece_testkit::wav_f32;
 
@@ -19,7 +19,7 @@ fn recording(rate: u32) -> (Vec<f32>, Audio) {
 /// Pushes `samples` in `chunk`-sized callbacks, without finishing: a live stream so far.
 fn live_events(model: &Model, rate: u32, samples: &[f32], chunk: usize) -> Vec<OwnedVisemeEvent> {
     let config = EngineConfig {
-        fps: 24,
+        fps: Fps::from(24),
         input_rate: rate,
     };
     let mut engine = LipSync::new(model, config).unwrap();

@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use mouthpiece_core::Fps;
 use mouthpiece_io::cues::{cues_to_string, read_cues, CueFormat, CueTrack, WriteOptions};
 
 const STEM: &str = "TF2-200012";
@@ -53,7 +54,7 @@ fn check_dir(dir: &Path) {
     let track = track_from_tsv(dir, "tsv");
     for (suffix, format, fps, preston_blair, rest) in VARIANTS {
         let opts = WriteOptions {
-            dat_fps: fps,
+            dat_fps: Fps::from(fps),
             dat_preston_blair: preston_blair,
             rest_shape: rest,
         };

@@ -101,7 +101,7 @@ struct SegmentClock {
 impl Publisher {
     fn run_segment(&mut self, model: &Model, mut seg: Segment) -> Result<()> {
         let config = EngineConfig {
-            fps: self.fps,
+            fps: self.fps.into(),
             input_rate: seg.rate,
         };
         let mut engine = LipSync::new(model, config)

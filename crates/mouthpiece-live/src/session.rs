@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
-use mouthpiece_core::engine::SUPPORTED_FPS;
+use mouthpiece_core::fps::SUPPORTED_FPS;
 use mouthpiece_core::Model;
 use tokio::runtime::Runtime;
 use tokio::sync::broadcast;
@@ -194,11 +194,11 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
 }
 
 fn check(opts: &LiveOptions) -> Result<()> {
-    if !SUPPORTED_FPS.contains(&opts.fps) {
+    if !SUPPORTED_FPS.contains(&opts.fps.into()) {
         bail!(
             "unsupported frame rate {} fps (supported: {})",
             opts.fps,
-            mouthpiece_core::engine::supported_fps_list()
+            mouthpiece_core::fps::supported_fps_list()
         );
     }
     let fast = matches!(&opts.input, Input::File { playback, .. } if !playback.realtime);

@@ -52,12 +52,13 @@ fn every_usage_error_exits_2_and_every_input_failure_1() {
         (
             vec!["sync", clip, "--fps", "13"],
             2,
-            "accepted: 12, 24, 25, 30, 50, 60",
+            "accepted: 12, 23.976, 24, 25, 29.97, 30, 50, 59.94, 60",
         ),
         (
-            vec!["sync", clip, "--fps", "29.97"],
+            vec!["live", "--input", clip, "--fps", "29.97"],
             2,
-            "the NTSC rate 30000/1001",
+            "29.97 fps is an NTSC rate, which only `sync` writes; accepted here: 12, 24, 25, 30, \
+             50, 60",
         ),
         (
             vec!["sync", clip, "--fps", "fast"],

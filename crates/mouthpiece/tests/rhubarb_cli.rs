@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use common::{fixtures, mouthpiece, seeded_model, stderr};
+use mouthpiece_core::Fps;
 use mouthpiece_io::cues::{read_cues, write_cues, CueFormat, CueTrack, WriteOptions};
 use serde_json::Value;
 
@@ -139,16 +140,19 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
         read_cues(&text(&s.stdout), CueFormat::Json, "sync").unwrap()
     };
     let (at12, at24, at30, at50) = (full("12"), full("24"), full("30"), full("50"));
+    let at2997 = full("29.97");
+    let whole = Fps::from;
     for extended in EXTENDED {
         for (format, dat_rate, preston, animation) in [
-            (CueFormat::Tsv, 24, false, &at24),
-            (CueFormat::Json, 24, false, &at24),
-            (CueFormat::Xml, 24, false, &at24),
-            (CueFormat::Dat, 24, false, &at24),
-            (CueFormat::Dat, 30, true, &at30),
-            (CueFormat::Dat, 50, false, &at50),
-            (CueFormat::Dat, 12, true, &at12),
-            (CueFormat::Dat, 15, false, &at24),
+            (CueFormat::Tsv, whole(24), false, &at24),
+            (CueFormat::Json, whole(24), false, &at24),
+            (CueFormat::Xml, whole(24), false, &at24),
+            (CueFormat::Dat, whole(24), false, &at24),
+            (CueFormat::Dat, whole(30), true, &at30),
+            (CueFormat::Dat, whole(50), false, &at50),
+            (CueFormat::Dat, whole(12), true, &at12),
+            (CueFormat::Dat, whole(15), false, &at24),
+            (CueFormat::Dat, Fps::ntsc(30), false, &at2997),
         ] {
             let mut expected = CueTrack {
                 sound_file: input_arg.into(),

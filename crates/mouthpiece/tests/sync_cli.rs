@@ -6,7 +6,8 @@ mod common;
 use std::path::PathBuf;
 
 use common::{fixtures, mouthpiece, seeded_model, stderr};
-use mouthpiece_io::cues::{read_cues_file_with, CueFormat, ReadOptions};
+use mouthpiece_core::Fps;
+use mouthpiece_io::cues::{read_cues, read_cues_file_with, CueFormat, ReadOptions};
 
 fn fixture(name: &str) -> PathBuf {
     fixtures().join(name)
@@ -259,10 +260,63 @@ fn dat_uses_the_fps_option() {
     let out = mouthpiece(&[&args[..], &[dat.to_str().unwrap()]].concat());
     assert!(out.status.success(), "{}", stderr(&out));
     let read = ReadOptions {
-        dat_fps: 30,
+        dat_fps: Fps::from(30),
         ..ReadOptions::default()
     };
     let track = read_cues_file_with(&dat, &read).unwrap();
     assert_eq!(CueFormat::from_path(&dat), Some(CueFormat::Dat));
     assert!(track.cues.len() > 1);
+}
+
+/// `--fps 29.97` (the same as `--fps 30000/1001`): every cue starts on the exact NTSC frame
+/// grid, frame k at k · 1001/30000 s rounded to Rhubarb's centiseconds, and the DAT keys the
+/// same shapes, read back at 29.97 fps onto the same times.
+#[test]
+fn ntsc_rates_are_written_on_their_exact_frame_grid() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = seeded_model(tmp.path());
+    let input = fixture("librivox/austen-0870.flac");
+    let sync = |fps: &str, format: &str| {
+        let out = mouthpiece(&[
+            "sync",
+            input.to_str().unwrap(),
+            "--set",
+            "rhubarb",
+            "-f",
+            format,
+            "--fps",
+            fps,
+            "-m",
+            model.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let json = sync("29.97", "json");
+    assert_eq!(json, sync("30000/1001", "json"));
+    let track = read_cues(&json, CueFormat::Json, "json").unwrap();
+    assert!(track.cues.len() > 10, "{json}");
+    let ntsc = Fps::ntsc(30);
+    let on_grid = |start: f64| {
+        let frame = (start * ntsc.as_f64()).round() as u64;
+        (ntsc.frame_start(frame) * 100.0).round() == (start * 100.0).round()
+    };
+    assert!(track.cues.iter().all(|c| on_grid(c.start)), "{json}");
+    // Off the 30 fps grid somewhere: the rates part by a centisecond every 10 s.
+    assert_ne!(json, sync("30", "json"));
+
+    // DAT: frame 1 + ⌊t · 30000/1001⌋ of each cue's centisecond start t, exactly (a cue on the
+    // frame of the one before it is dropped, as Rhubarb drops it), then the rest key at the end.
+    let frame_of = |t: f64| 1 + ((t * 100.0).round() as u64 * 30_000) / 100_100;
+    let mut expected = vec!["MohoSwitch1".to_string()];
+    let mut last = 0;
+    for cue in &track.cues {
+        if frame_of(cue.start) != last {
+            last = frame_of(cue.start);
+            expected.push(format!("{last} {}", cue.shape));
+        }
+    }
+    let end = frame_of(track.duration).max(last + 1);
+    expected.push(format!("{end} X"));
+    assert_eq!(sync("29.97", "dat"), expected.join("\n") + "\n");
 }

@@ -3,6 +3,7 @@
 use std::io::Write;
 
 use mouthpiece_core::viseme::{rhubarb_to_preston_blair, PRESTON_BLAIR};
+use mouthpiece_core::Fps;
 
 use super::time::Timeline;
 use super::track::assemble_keys;
@@ -15,10 +16,15 @@ pub(crate) const HEADER: &str = "MohoSwitch1";
 const MAX_HOURS: u64 = 100;
 
 /// Rhubarb's frame numbering: 1-based, frame = 1 + floor(fps · t) with `t` the centisecond
-/// time as seconds, computed in `f64` exactly as Rhubarb does (so ties like 0.70 s at 30 fps
-/// land on the same frame).
-fn frame_number(fps: u32, cs: i64) -> i64 {
-    1 + (f64::from(fps) * (cs as f64 / 100.0)) as i64
+/// time as seconds. Whole rates compute it in `f64` exactly as Rhubarb does (so ties like
+/// 0.70 s at 30 fps land on the same frame). Rhubarb has no NTSC rates, so nothing to match
+/// there: they count exactly, ⌊cs · num / (100 · den)⌋ in integers (at 29.97 fps, 10.01 s is
+/// frame 301, where `f64` could land either side).
+fn frame_number(fps: Fps, cs: i64) -> i64 {
+    match fps.as_whole() {
+        Some(whole) => 1 + (f64::from(whole) * (cs as f64 / 100.0)) as i64,
+        None => 1 + (cs * i64::from(fps.num())).div_euclid(100 * i64::from(fps.den())),
+    }
 }
 
 /// The first centisecond that [`frame_number`] puts in `frame`: reading a key there keeps the
@@ -28,9 +34,9 @@ fn frame_number(fps: u32, cs: i64) -> i64 {
 ///
 /// Rhubarb's floating-point numbering skips a few frames at high rates (at 100 fps, 0.29 s is
 /// frame 29 and 0.30 s frame 31); a key on a skipped frame reads as the next reachable one.
-fn frame_start_cs(fps: u32, frame: u64) -> i64 {
+fn frame_start_cs(fps: Fps, frame: u64) -> i64 {
     let target = frame as i64;
-    let mut cs = ((frame - 1) as f64 * 100.0 / f64::from(fps)).ceil() as i64;
+    let mut cs = ((frame - 1) as f64 * 100.0 / fps.as_f64()).ceil() as i64;
     while cs > 0 && frame_number(fps, cs - 1) >= target {
         cs -= 1;
     }
@@ -42,8 +48,8 @@ fn frame_start_cs(fps: u32, frame: u64) -> i64 {
 
 /// Rhubarb itself accepts 24 to 100 fps; lower rates are allowed here because animation on
 /// twos (12 fps) is common and the numbering is just as well defined there.
-fn check_fps(fps: u32) -> Result<(), CueError> {
-    if (1..=100).contains(&fps) {
+fn check_fps(fps: Fps) -> Result<(), CueError> {
+    if fps.num() > 0 && fps.num() <= 100 * fps.den() {
         Ok(())
     } else {
         Err(CueError::BadFrameRate { fps })
@@ -126,7 +132,7 @@ fn parse_key<'a>(
         .ok()
         .filter(|&f| f >= 1)
         .ok_or_else(|| CueError::syntax(name, line, format!("bad frame number {frame:?}")))?;
-    if frame > u64::from(opts.dat_fps) * MAX_HOURS * 3600 {
+    if frame > opts.dat_fps.frames_in(MAX_HOURS * 3600, 1) {
         return Err(CueError::syntax(
             name,
             line,
@@ -164,15 +170,61 @@ mod tests {
 
     #[test]
     fn frame_numbers_follow_rhubarb() {
-        assert_eq!(frame_number(24, 0), 1);
-        assert_eq!(frame_number(24, 10), 3);
-        assert_eq!(frame_number(30, 70), 22);
-        assert_eq!(frame_number(30, 115), 35);
+        let n = |fps: u32, cs| frame_number(Fps::from(fps), cs);
+        assert_eq!(n(24, 0), 1);
+        assert_eq!(n(24, 10), 3);
+        assert_eq!(n(30, 70), 22);
+        assert_eq!(n(30, 115), 35);
+    }
+
+    /// At 29.97 fps frame k (0-based) starts at k · 1001/30000 s: 10.01 s starts frame 300
+    /// exactly, DAT's 301, and 10.00 s is still in DAT frame 300; 33.40 s, where 30 fps is at
+    /// DAT frame 1003, is 1001 (0-based frame 1001 starts just after, at 33.400033 s).
+    #[test]
+    fn ntsc_frames_are_numbered_exactly() {
+        let fps = Fps::ntsc(30);
+        assert_eq!(frame_number(fps, 1001), 301);
+        assert_eq!(frame_number(fps, 1000), 300);
+        assert_eq!(frame_number(fps, 3340), 1001);
+        assert_eq!(frame_number(fps, 3341), 1002);
+        assert_eq!(frame_number(Fps::from(30), 3340), 1003);
+        assert_eq!(frame_number(Fps::ntsc(24), 1001), 241);
+        assert_eq!(frame_number(Fps::ntsc(24), 1000), 240);
+        assert_eq!(frame_start_cs(fps, 301), 1001);
+    }
+
+    /// 29.97 fps as the engine times it: frame k starts at k · 1001/30000 s. Frame 1001 is at
+    /// 33.40 s (30 fps would put it at 33.37 s), and 1001 s hold exactly 30 000 frames, so the
+    /// key there is frame 30 001 (30 fps would have drifted to 30 031).
+    #[test]
+    fn ntsc_tracks_are_written_on_the_exact_frame_grid() {
+        let fps = Fps::ntsc(30);
+        let at = |k| fps.frame_start(k);
+        let track = CueTrack::from_starts(
+            "",
+            at(30_010),
+            [(0.0, "X"), (at(1001), "B"), (at(30_000), "C")],
+        );
+        let tsv = cues_to_string(&track, CueFormat::Tsv, &WriteOptions::default()).unwrap();
+        assert_eq!(tsv, "0.00\tX\n33.40\tB\n1001.00\tC\n1001.33\tX\n");
+        let opts = WriteOptions {
+            dat_fps: fps,
+            ..WriteOptions::default()
+        };
+        let dat = cues_to_string(&track, CueFormat::Dat, &opts).unwrap();
+        assert_eq!(dat, "MohoSwitch1\n1 X\n1001 B\n30001 C\n30010 X\n");
+        let read = ReadOptions {
+            dat_fps: fps,
+            ..ReadOptions::default()
+        };
+        let back = read_cues_with(&dat, CueFormat::Dat, "a.dat", &read).unwrap();
+        assert_eq!(back.cues[2].start, 1001.0);
     }
 
     #[test]
     fn frames_read_back_to_their_first_centisecond() {
-        for fps in [1, 12, 24, 25, 30, 60, 100] {
+        let rates = [1, 12, 24, 25, 30, 60, 100].map(Fps::from);
+        for fps in rates.into_iter().chain([24, 30, 60].map(Fps::ntsc)) {
             for frame in 1..500 {
                 let cs = frame_start_cs(fps, frame);
                 assert!(
@@ -182,10 +234,10 @@ mod tests {
                 assert!(cs == 0 || frame_number(fps, cs - 1) < frame as i64);
             }
         }
-        assert_eq!(frame_start_cs(24, 2), 5);
-        assert_eq!(frame_start_cs(25, 2), 4);
-        assert_eq!(frame_number(100, 29), 29);
-        assert_eq!(frame_number(100, 30), 31);
+        assert_eq!(frame_start_cs(Fps::from(24), 2), 5);
+        assert_eq!(frame_start_cs(Fps::from(25), 2), 4);
+        assert_eq!(frame_number(Fps::from(100), 29), 29);
+        assert_eq!(frame_number(Fps::from(100), 30), 31);
     }
 
     #[test]

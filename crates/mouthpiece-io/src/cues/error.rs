@@ -48,7 +48,7 @@ pub enum CueError {
     /// DAT at a frame rate outside 1..=100 fps: Rhubarb's animation has centisecond
     /// resolution, so faster frames would repeat or skip.
     #[error("DAT frame rate {fps} fps is not supported (use 1 to 100 fps)")]
-    BadFrameRate { fps: u32 },
+    BadFrameRate { fps: mouthpiece_core::Fps },
     /// Writing to the output failed.
     #[error("cannot write the cue file: {0}")]
     Write(#[from] std::io::Error),

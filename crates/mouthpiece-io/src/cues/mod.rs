@@ -23,7 +23,7 @@ use std::io::Write;
 use std::path::Path;
 use std::str::FromStr;
 
-use mouthpiece_core::VisemeSet;
+use mouthpiece_core::{Fps, VisemeSet};
 
 pub use error::CueError;
 pub use track::sample_at_frames;
@@ -135,7 +135,7 @@ impl FromStr for CueFormat {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WriteOptions<'a> {
     /// DAT frame rate (Rhubarb's `--datFrameRate`, default 24).
-    pub dat_fps: u32,
+    pub dat_fps: Fps,
     /// DAT only: write Preston Blair names (`MBP`, `etc`, `E`, `AI`, `O`, `U`, `FV`, `L`,
     /// `rest`) instead of Rhubarb letters (Rhubarb's `--datUsePrestonBlair`).
     pub dat_preston_blair: bool,
@@ -147,7 +147,7 @@ pub struct WriteOptions<'a> {
 impl Default for WriteOptions<'_> {
     fn default() -> Self {
         WriteOptions {
-            dat_fps: 24,
+            dat_fps: Fps::whole(24),
             dat_preston_blair: false,
             rest_shape: "X",
         }
@@ -158,7 +158,7 @@ impl Default for WriteOptions<'_> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ReadOptions {
     /// The frame rate a DAT file was written at (default 24, Rhubarb's default).
-    pub dat_fps: u32,
+    pub dat_fps: Fps,
     /// Map Preston Blair names in DAT files back to Rhubarb letters (`MBP` → `A`, …).
     pub dat_preston_blair: bool,
 }
@@ -166,7 +166,7 @@ pub struct ReadOptions {
 impl Default for ReadOptions {
     fn default() -> Self {
         ReadOptions {
-            dat_fps: 24,
+            dat_fps: Fps::whole(24),
             dat_preston_blair: false,
         }
     }

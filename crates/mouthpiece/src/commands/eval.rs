@@ -53,7 +53,7 @@ pub struct EvalArgs {
     #[arg(long, default_value = "default")]
     style: AnimatorStyle,
     /// Scoring and output frame rate: 24 (the convention), or 12, 25, 30, 50, 60.
-    #[arg(long, default_value = "24", value_parser = crate::fps::parse_fps)]
+    #[arg(long, default_value = "24", value_parser = crate::fps::parse_whole_fps)]
     fps: u32,
     /// Put the engine's input through a listening condition first: white20 or babble20 (noise at
     /// that SNR in dB; babble is mixed from the other files), reverb0.6 (a room with that RT60

@@ -47,7 +47,7 @@ pub struct LiveArgs {
     #[arg(long, default_value_t = 10, requires = "input")]
     block_ms: u64,
     /// Output frame rate: 12, 24, 25, 30, 50 or 60.
-    #[arg(long, default_value = "24", value_parser = crate::fps::parse_fps)]
+    #[arg(long, default_value = "24", value_parser = crate::fps::parse_whole_fps)]
     fps: u32,
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]

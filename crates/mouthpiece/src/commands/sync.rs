@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mouthpiece_core::{EngineConfig, LipSync, Model, Viseme, VisemeEvent, VisemeSet};
+use mouthpiece_core::{EngineConfig, Fps, LipSync, Model, Viseme, VisemeEvent, VisemeSet};
 use mouthpiece_io::audio::{stream_audio, stream_reader, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
@@ -39,9 +39,10 @@ pub struct SyncArgs {
     /// Mouth chart of the output: ch12 (12 visemes), rhubarb (A–H, X) or toonboom (A–G, X).
     #[arg(long, default_value = "ch12")]
     set: VisemeSet,
-    /// Output frame rate (also the Moho DAT frame rate): 12, 24, 25, 30, 50 or 60.
+    /// Output frame rate (also the Moho DAT frame rate): 12, 23.976, 24, 25, 29.97, 30, 50,
+    /// 59.94 or 60; NTSC rates (also as 30000/1001) are exact.
     #[arg(long, default_value = "24", value_parser = parse_fps)]
-    fps: u32,
+    fps: Fps,
     /// Write Moho DAT shapes with Preston Blair names (rest, MBP, etc, …) instead of letters;
     /// needs -f dat and a letter chart (--set rhubarb or toonboom).
     #[arg(long)]

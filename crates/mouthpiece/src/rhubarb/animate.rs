@@ -3,8 +3,8 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use mouthpiece_core::engine::supported_fps_list;
-use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, VisemeEvent};
+use mouthpiece_core::fps::supported_fps_list;
+use mouthpiece_core::{EngineConfig, EngineError, Fps, LipSync, Model, VisemeEvent};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 
@@ -21,7 +21,7 @@ const MIN_REPORTED_SPAN: Duration = Duration::from_millis(1500);
 /// runs at that rate; otherwise at 24 fps, which is what the other formats get.
 fn engine(
     settings: &Settings,
-    dat_fps: u32,
+    dat_fps: Fps,
     model: &Model,
     log: &mut Logger,
 ) -> Result<LipSync, String> {
@@ -29,7 +29,7 @@ fn engine(
         fps,
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
-    if settings.format == CueFormat::Dat && dat_fps != 24 {
+    if settings.format == CueFormat::Dat && dat_fps != Fps::from(24) {
         match LipSync::new(model, config(dat_fps)) {
             Err(EngineError::Fps(fps)) => log.warn(format!(
                 "the engine animates at {} fps; the {fps} fps DAT frames are taken from a 24 \
@@ -39,7 +39,7 @@ fn engine(
             made => return made.map_err(|e| e.to_string()),
         }
     }
-    LipSync::new(model, config(24)).map_err(|e| e.to_string())
+    LipSync::new(model, config(Fps::from(24))).map_err(|e| e.to_string())
 }
 
 /// Lip-syncs `settings.input` and returns the cue file's bytes. `Err` is the reason, in a

@@ -5,6 +5,7 @@ use std::ffi::OsString;
 use std::path::PathBuf;
 
 use clap::Parser;
+use mouthpiece_core::fps::{supported_fps_named, Fps};
 use mouthpiece_io::cues::CueFormat;
 
 use super::log::Level;
@@ -27,8 +28,8 @@ const OPTIONS: &str = "\
 -f <dat|tsv|xml|json>, --exportFormat <dat|tsv|xml|json>
         The export format (default tsv), byte-compatible with Rhubarb's.
 --datFrameRate <number>
-        Only for dat exporter: the desired frame rate, 1 to 100 (default 24; Rhubarb
-        accepts 24 to 100). At a rate `mouthpiece sync --fps` accepts, the animation is made
+        Only for dat exporter: the desired frame rate, 1 to 100, or 23.976, 29.97 or 59.94
+        (default 24; Rhubarb accepts 24 to 100). At a rate `mouthpiece sync --fps` accepts, the animation is made
         at that rate; at others it is made at 24 fps and numbered at the rate asked for.
 --datUsePrestonBlair
         Only for dat exporter: uses the Preston Blair mouth shape names.
@@ -195,7 +196,7 @@ impl Settings {
 pub struct Target {
     pub shapes: TargetShapes,
     /// The DAT frame rate (24 when the format is not DAT).
-    pub dat_fps: u32,
+    pub dat_fps: Fps,
 }
 
 impl Settings {
@@ -209,21 +210,24 @@ impl Settings {
 
 /// Rhubarb checks the DAT frame rate only when it writes DAT; so does this. Rhubarb refuses
 /// rates under 24, but OpenToonz passes its scene's rate, and animation on twos (12 fps) is
-/// common: the DAT writer numbers frames at any rate from 1 to 100.
-fn dat_frame_rate(fps: f64, format: CueFormat) -> Result<u32, String> {
+/// common: the DAT writer numbers frames at any whole rate from 1 to 100, and at the NTSC
+/// rates (23.976, 29.97, 59.94) exactly.
+fn dat_frame_rate(fps: f64, format: CueFormat) -> Result<Fps, String> {
     if format != CueFormat::Dat {
-        return Ok(24);
+        return Ok(Fps::from(24));
     }
     if !(1.0..=100.0).contains(&fps) {
         return Err("Frame rate must be between 1 and 100 fps.".into());
     }
-    if fps.fract() != 0.0 {
-        return Err(format!(
-            "Frame rate {fps} is not a whole number; Mouthpiece writes DAT files at whole \
-             frame rates only."
-        ));
+    if fps.fract() == 0.0 {
+        return Ok(Fps::from(fps as u32));
     }
-    Ok(fps as u32)
+    supported_fps_named(fps).ok_or_else(|| {
+        format!(
+            "Frame rate {fps} is neither a whole number nor an NTSC rate (23.976, 29.97, \
+             59.94); Mouthpiece writes DAT files at those only."
+        )
+    })
 }
 
 fn value_error(value: &str, type_name: &str) -> Refusal {
@@ -301,7 +305,7 @@ mod tests {
             s.target().unwrap(),
             Target {
                 shapes: TargetShapes::parse("GHX").unwrap(),
-                dat_fps: 24
+                dat_fps: Fps::from(24)
             }
         );
         assert_eq!(s.recognizer, "pocketSphinx");
@@ -329,22 +333,29 @@ mod tests {
     #[test]
     fn the_dat_frame_rate_is_checked_only_for_dat() {
         let dat_fps = |args: &[&str]| settings(args).target().map(|t| t.dat_fps);
-        assert_eq!(dat_fps(&["--datFrameRate", "5", "a.wav"]), Ok(24));
+        assert_eq!(
+            dat_fps(&["--datFrameRate", "5", "a.wav"]),
+            Ok(Fps::from(24))
+        );
         assert_eq!(
             dat_fps(&["-f", "dat", "--datFrameRate", "30", "a.wav"]),
-            Ok(30)
+            Ok(Fps::from(30))
         );
         assert_eq!(
             dat_fps(&["-f", "dat", "--datFrameRate", "12", "a.wav"]),
-            Ok(12)
+            Ok(Fps::from(12))
+        );
+        assert_eq!(
+            dat_fps(&["-f", "dat", "--datFrameRate", "29.97", "a.wav"]),
+            Ok(Fps::ntsc(30))
         );
         assert_eq!(
             dat_fps(&["-f", "dat", "--datFrameRate", "101", "a.wav"]),
             Err("Frame rate must be between 1 and 100 fps.".into())
         );
-        assert!(dat_fps(&["-f", "dat", "--datFrameRate", "29.97", "a.wav"])
+        assert!(dat_fps(&["-f", "dat", "--datFrameRate", "29.5", "a.wav"])
             .unwrap_err()
-            .contains("29.97"));
+            .contains("29.5 is neither a whole number nor an NTSC rate"));
     }
 
     #[test]
