@@ -48,8 +48,8 @@ pub async fn view_page() -> Html<&'static str> {
     Html(VIEW_HTML)
 }
 
-/// Image formats accepted for user mouths.
-const IMAGE_TYPES: [(&str, &str); 5] = [
+/// Image formats accepted for user mouths: (file extension, MIME type).
+pub const IMAGE_TYPES: [(&str, &str); 5] = [
     ("png", "image/png"),
     ("svg", "image/svg+xml"),
     ("jpg", "image/jpeg"),

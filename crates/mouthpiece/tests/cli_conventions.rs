@@ -168,9 +168,23 @@ fn help_states_the_exit_codes_and_every_command_has_examples() {
         );
         assert!(help.contains("Exit codes: 0 success"), "{command}");
     }
+}
+
+/// `live --help` names every image type `--mouths` loads (the server's own list).
+#[test]
+fn live_help_lists_every_mouth_image_type() {
     let out = mouthpiece(&["live", "--help"]);
     let help = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(help.contains("PNG, SVG, JPEG or WebP"), "{help}");
+    let words = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    let types: Vec<String> = mouthpiece_live::web::IMAGE_TYPES
+        .iter()
+        .map(|(ext, _)| format!(".{ext}"))
+        .collect();
+    assert!(
+        words.contains(&format!("as {} files", types.join(", "))),
+        "{help}"
+    );
+    assert!(words.contains(".png, .svg, .jpg, .jpeg, .webp"), "{help}");
 }
 
 #[test]
@@ -350,7 +364,9 @@ fn flags_without_effect_are_warned_about_before_any_work() {
 fn animation_frame_rates_are_accepted() {
     let tmp = tempfile::tempdir().unwrap();
     let model = seeded_model(tmp.path());
-    for fps in ["12", "24", "25", "30", "50", "60"] {
+    for fps in [
+        "12", "23.976", "24", "25", "29.97", "30", "50", "59.94", "60",
+    ] {
         let out = mouthpiece(&[
             "sync",
             s(&clip()),

@@ -17,6 +17,9 @@ use mouthpiece_live::outputs::server::{ServeOptions, DEFAULT_ADDR};
 use mouthpiece_live::outputs::vts::{self, VtsOptions};
 use mouthpiece_live::{Input, LiveOptions, Notes, Playback};
 
+use mouthpiece_core::Viseme;
+use mouthpiece_live::web::IMAGE_TYPES;
+
 use crate::address::parse_serve_addr;
 use crate::model_source::load_model;
 
@@ -69,9 +72,7 @@ pub struct LiveArgs {
     /// repeat for several. The server's own pages are always allowed.
     #[arg(long = "allow-origin", requires = "serve", value_name = "URL")]
     allow_origins: Vec<Origin>,
-    /// With --serve: a folder of your own mouth images, one per viseme (Neutral, Ah, D, Ee, F,
-    /// L, M, Oh, R, S, Uh, W-Oo), as PNG, SVG, JPEG or WebP (`W-Oo.png`, `w_oo.svg`).
-    #[arg(long, requires = "serve", value_name = "DIR")]
+    #[arg(long, requires = "serve", value_name = "DIR", help = mouths_help())]
     mouths: Option<PathBuf>,
     /// With --serve: start the input only when the first WebSocket client connects.
     #[arg(long, requires = "serve")]
@@ -222,4 +223,19 @@ fn osc_addresses(args: &LiveArgs) -> Result<OscAddresses> {
         vrchat: args.vrchat_prefix.clone(),
         vmc_shapes,
     })
+}
+
+/// `--mouths`' help, from the lists the server matches files against: visemes and image types.
+fn mouths_help() -> String {
+    let visemes: Vec<&str> = Viseme::ALL.iter().map(|v| v.name()).collect();
+    let types: Vec<String> = IMAGE_TYPES
+        .iter()
+        .map(|(ext, _)| format!(".{ext}"))
+        .collect();
+    format!(
+        "With --serve: a folder of your own mouth images, one per viseme ({}), as {} files \
+         (`W-Oo.png`, `w_oo.svg`; case, dashes and underscores do not matter)",
+        visemes.join(", "),
+        types.join(", ")
+    )
 }
