@@ -21,7 +21,7 @@ use mouthpiece_core::{sync_samples, EngineConfig, EngineError, Fps, LipSync, Mod
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem, SkippedFile};
 use mouthpiece_io::CueError;
-use mouthpiece_perturb::{BabblePool, Condition};
+use mouthpiece_perturb::{BabblePool, Condition, PerturbError};
 use rayon::prelude::*;
 
 pub use score::{score_tracks, Counts, Prediction, UnknownShape};
@@ -73,6 +73,19 @@ pub enum EvalError {
         /// The first shape name of no chart.
         shape: String,
     },
+}
+
+/// A file's audio could not be put through the listening condition (the file fails, the run
+/// goes on).
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {condition} condition: {error}", file.display())]
+pub struct ConditionError {
+    /// The audio file.
+    pub file: PathBuf,
+    /// The condition it was to be heard under.
+    pub condition: Condition,
+    /// Why it could not be.
+    pub error: PerturbError,
 }
 
 /// A scored system: the engine, or a folder of cue files.
@@ -217,7 +230,7 @@ impl EngineInput {
         index: usize,
         item: &CorpusItem,
         samples: Vec<f32>,
-    ) -> Result<Vec<f32>, String> {
+    ) -> Result<Vec<f32>, ConditionError> {
         if self.condition == Condition::Clean {
             return Ok(samples);
         }
@@ -230,12 +243,10 @@ impl EngineInput {
             });
         self.condition
             .apply(&samples, &self.babble, Some(index), seed)
-            .map_err(|e| {
-                format!(
-                    "{}: {} condition: {e}",
-                    item.audio.display(),
-                    self.condition
-                )
+            .map_err(|error| ConditionError {
+                file: item.audio.clone(),
+                condition: self.condition,
+                error,
             })
     }
 }
@@ -315,7 +326,7 @@ fn engine_outcome(
     };
     let samples = match input.prepare(index, item, audio.samples) {
         Ok(samples) => samples,
-        Err(e) => return Outcome::Failed(e),
+        Err(e) => return Outcome::Failed(e.to_string()),
     };
     let events = match sync_samples(model, config, &samples) {
         Ok(events) => events,

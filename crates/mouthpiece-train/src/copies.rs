@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 use crate::batch::Segment;
 use crate::dataset::{decode_samples, warped_features_with_tail, Dataset, LoadOptions, Utterance};
+use crate::error::{CopyError, LoadError};
 
 /// Largest number of copies per recording (the draw streams are numbered 16·j + k).
 pub const MAX_COPIES: usize = 16;
@@ -37,7 +38,7 @@ pub fn add_copies(
     opts: &LoadOptions<'_>,
     spec: &AugmentSpec,
     seed: u64,
-) -> Result<CopiesSummary, String> {
+) -> Result<CopiesSummary, LoadError> {
     let copies = spec.copies.min(MAX_COPIES);
     let plan: Vec<(usize, usize, Draw)> = (0..data.utterances.len())
         .flat_map(|j| (0..copies).map(move |k| (j, k)))
@@ -73,8 +74,12 @@ pub fn add_copies(
             let features = match hit {
                 Some(m) => m,
                 None => {
-                    let m = perturbed_features(&pool, *j, draw, opts).map_err(|e| {
-                        format!("{}: augmentation ({}): {e}", original.name, draw.id())
+                    let m = perturbed_features(&pool, *j, draw, opts).map_err(|error| {
+                        LoadError::Copy {
+                            name: original.name.clone(),
+                            draw: draw.id(),
+                            error,
+                        }
                     })?;
                     if let (Some(cache), Some(key)) = (opts.cache, key) {
                         let _ = cache.put(key, &m);
@@ -84,7 +89,7 @@ pub fn add_copies(
             };
             Ok(copy_of(original, *j, draw, features.data, data.dim))
         })
-        .collect::<Result<_, String>>()?;
+        .collect::<Result<_, LoadError>>()?;
     let added = made.len();
     data.utterances.extend(made);
     Ok(CopiesSummary { added, cache_hits })
@@ -97,7 +102,7 @@ struct Sources {
 }
 
 impl Sources {
-    fn read(data: &Dataset, corpus: &Corpus) -> Result<Self, String> {
+    fn read(data: &Dataset, corpus: &Corpus) -> Result<Self, LoadError> {
         let by_name: HashMap<String, usize> = corpus
             .items
             .iter()
@@ -111,21 +116,24 @@ impl Sources {
                 by_name
                     .get(&u.name)
                     .copied()
-                    .ok_or_else(|| format!("{}: not in the corpus", u.name))
+                    .ok_or_else(|| LoadError::NotInCorpus(u.name.clone()))
             })
             .collect::<Result<_, _>>()?;
         let bytes = items
             .par_iter()
             .map(|&i| {
                 let path = &corpus.items[i].audio;
-                std::fs::read(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))
+                std::fs::read(path).map_err(|error| LoadError::ReadSource {
+                    path: path.clone(),
+                    error,
+                })
             })
             .collect::<Result<_, _>>()?;
         Ok(Sources { bytes, items })
     }
 
     /// Every recording decoded: the babble pool, whose recording j is utterance j's audio.
-    fn decode(&self, corpus: &Corpus, opts: &LoadOptions<'_>) -> Result<BabblePool, String> {
+    fn decode(&self, corpus: &Corpus, opts: &LoadOptions<'_>) -> Result<BabblePool, LoadError> {
         let signals = self
             .items
             .par_iter()
@@ -143,13 +151,11 @@ fn perturbed_features(
     j: usize,
     draw: &Draw,
     opts: &LoadOptions<'_>,
-) -> Result<mouthpiece_core::features::FeatureMatrix, String> {
-    let clean = pool.signal(j).ok_or("the recording is silent")?;
-    let samples = draw
-        .apply(clean, pool, Some(j))
-        .map_err(|e| e.to_string())?;
-    let warp = VocalTractWarp::new(f64::from(draw.vtlp)).ok_or("vocal-tract warp out of range")?;
-    warped_features_with_tail(&samples, &opts.features, warp)
+) -> Result<mouthpiece_core::features::FeatureMatrix, CopyError> {
+    let clean = pool.signal(j).ok_or(CopyError::Silent)?;
+    let samples = draw.apply(clean, pool, Some(j))?;
+    let warp = VocalTractWarp::new(f64::from(draw.vtlp)).ok_or(CopyError::Warp)?;
+    Ok(warped_features_with_tail(&samples, &opts.features, warp)?)
 }
 
 /// The copy's utterance: its features, and the original's labels moved by the speed change.

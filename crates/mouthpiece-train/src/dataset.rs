@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::{
-    extract_warped_features, FeatureConfig, FeatureMatrix, VocalTractWarp,
+    extract_warped_features, FeatureConfig, FeatureConfigError, FeatureMatrix, VocalTractWarp,
 };
 use mouthpiece_io::audio::decode_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem};
@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cache::FeatureCache;
+use crate::error::LoadError;
 use crate::rng::Rng;
 
 /// Frames of trailing silence kept after each utterance; the largest usable shift d.
@@ -197,7 +198,7 @@ pub struct LoadOptions<'a> {
 /// Loads every item of `corpus` (in parallel, in the current rayon pool), keeping the order.
 /// Bad files are listed in the summary's `rejected` and left out.
 pub fn load_corpus(corpus: &Corpus, opts: &LoadOptions<'_>) -> (Dataset, DataSummary) {
-    let results: Vec<Result<Loaded, String>> = corpus
+    let results: Vec<Result<Loaded, LoadError>> = corpus
         .items
         .par_iter()
         .map(|item| load_item(item, opts))
@@ -231,7 +232,7 @@ pub fn load_corpus(corpus: &Corpus, opts: &LoadOptions<'_>) -> (Dataset, DataSum
             }
             Err(reason) => summary.rejected.push(Rejected {
                 path: item.audio.clone(),
-                reason,
+                reason: reason.to_string(),
             }),
         }
     }
@@ -247,9 +248,9 @@ struct Loaded {
     warnings: Vec<String>,
 }
 
-fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, String> {
-    let track = reference_track(item, TARGET_FPS, opts.style).map_err(|e| e.to_string())?;
-    let bytes = std::fs::read(&item.audio).map_err(|e| format!("cannot read: {e}"))?;
+fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadError> {
+    let track = reference_track(item, TARGET_FPS, opts.style)?;
+    let bytes = std::fs::read(&item.audio).map_err(LoadError::Read)?;
     let key = opts.cache.map(|c| c.key(&bytes));
     let cached = opts.cache.zip(key.as_deref()).and_then(|(c, k)| c.get(k));
     let cache_hit = cached.is_some();
@@ -290,7 +291,7 @@ pub fn compute_features(
     bytes: &[u8],
     path: &Path,
     config: &FeatureConfig,
-) -> Result<(FeatureMatrix, Vec<String>), String> {
+) -> Result<(FeatureMatrix, Vec<String>), LoadError> {
     let (samples, warnings) = decode_samples(bytes, path, config)?;
     Ok((features_with_tail(&samples, config)?, warnings))
 }
@@ -301,14 +302,14 @@ pub fn decode_samples(
     bytes: &[u8],
     path: &Path,
     config: &FeatureConfig,
-) -> Result<(Vec<f32>, Vec<String>), String> {
+) -> Result<(Vec<f32>, Vec<String>), LoadError> {
     let ext = path.extension().and_then(|e| e.to_str());
-    let audio = decode_audio(bytes, ext, &path.display().to_string()).map_err(|e| e.to_string())?;
+    let audio = decode_audio(bytes, ext, &path.display().to_string())?;
     if audio.sample_rate != config.sample_rate {
-        return Err(format!(
-            "decoded at {} Hz but the features need {} Hz",
-            audio.sample_rate, config.sample_rate
-        ));
+        return Err(LoadError::Rate {
+            found: audio.sample_rate,
+            wanted: config.sample_rate,
+        });
     }
     Ok((audio.samples, audio.warnings))
 }
@@ -317,7 +318,7 @@ pub fn decode_samples(
 pub fn features_with_tail(
     samples: &[f32],
     config: &FeatureConfig,
-) -> Result<FeatureMatrix, String> {
+) -> Result<FeatureMatrix, FeatureConfigError> {
     warped_features_with_tail(samples, config, VocalTractWarp::NONE)
 }
 
@@ -326,26 +327,27 @@ pub fn warped_features_with_tail(
     samples: &[f32],
     config: &FeatureConfig,
     warp: VocalTractWarp,
-) -> Result<FeatureMatrix, String> {
+) -> Result<FeatureMatrix, FeatureConfigError> {
     let steps = samples.len().div_ceil(config.hop);
     let mut padded = samples.to_vec();
     padded.resize((steps + TAIL_FRAMES) * config.hop, 0.0);
-    extract_warped_features(config, &padded, warp).map_err(|e| e.to_string())
+    extract_warped_features(config, &padded, warp)
 }
 
 /// Refuses label files that cannot belong to the audio: empty audio, or a track that ends well
 /// before or after it.
-fn check_durations(steps: usize, frames: usize, item: &CorpusItem) -> Result<(), String> {
+fn check_durations(steps: usize, frames: usize, item: &CorpusItem) -> Result<(), LoadError> {
     let audio_s = steps as f64 / 100.0;
     let labels_s = frames as f64 / f64::from(TARGET_FPS);
     if steps == 0 {
-        return Err("no audio".into());
+        return Err(LoadError::NoAudio);
     }
     if labels_s > audio_s + 0.5 || labels_s < 0.5 * audio_s {
-        return Err(format!(
-            "labels ({}) cover {labels_s:.2} s but the audio lasts {audio_s:.2} s",
-            item.labels.display()
-        ));
+        return Err(LoadError::Durations {
+            labels: item.labels.clone(),
+            labels_s,
+            audio_s,
+        });
     }
     Ok(())
 }

@@ -2,8 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
+use mouthpiece_core::features::FeatureConfigError;
 use mouthpiece_core::ModelError;
-use mouthpiece_io::corpus::CorpusError;
+use mouthpiece_io::audio::AudioError;
+use mouthpiece_io::corpus::{CorpusError, ReferenceError};
+use mouthpiece_perturb::PerturbError;
 
 /// Why a training run could not start or finish. Each message includes its cause, so none is
 /// given as an error source as well (a chain would print it twice).
@@ -39,6 +42,9 @@ pub enum TrainError {
     /// A corpus could not be scanned.
     #[error(transparent)]
     Corpus(#[from] CorpusError),
+    /// A recording's perturbed copies could not be made.
+    #[error(transparent)]
+    Load(#[from] LoadError),
     /// A tensor operation failed (out of memory, or a bug).
     #[error("tensor computation failed: {0}")]
     Tensor(candle_core::Error),
@@ -48,6 +54,84 @@ pub enum TrainError {
     /// The checkpoint's description could not be written as JSON.
     #[error("cannot encode the checkpoint: {0}")]
     Json(serde_json::Error),
+}
+
+/// Why a recording, or a perturbed copy of it, cannot be trained on. A recording's reason is
+/// listed beside its file among the rejected ones, so the reasons that belong to one file do
+/// not name it again.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The labels cannot be read or animated.
+    #[error(transparent)]
+    Labels(#[from] ReferenceError),
+    /// The audio file cannot be read.
+    #[error("cannot read: {0}")]
+    Read(std::io::Error),
+    /// The audio file of a recording being copied cannot be read.
+    #[error("{}: cannot read: {error}", path.display())]
+    ReadSource {
+        /// The audio file.
+        path: PathBuf,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// The audio cannot be decoded.
+    #[error(transparent)]
+    Decode(#[from] AudioError),
+    /// The decoder delivered another rate than the features use (a bug, if it happens).
+    #[error("decoded at {found} Hz but the features need {wanted} Hz")]
+    Rate {
+        /// The decoded rate.
+        found: u32,
+        /// The features' rate.
+        wanted: u32,
+    },
+    /// Features cannot be extracted with this configuration.
+    #[error(transparent)]
+    Features(#[from] FeatureConfigError),
+    /// The audio is empty.
+    #[error("no audio")]
+    NoAudio,
+    /// The labels cannot belong to the audio.
+    #[error("labels ({}) cover {labels_s:.2} s but the audio lasts {audio_s:.2} s", labels.display())]
+    Durations {
+        /// The label file.
+        labels: PathBuf,
+        /// Seconds the labels cover.
+        labels_s: f64,
+        /// Seconds of audio.
+        audio_s: f64,
+    },
+    /// A dataset utterance has no item in the corpus it is said to come from (a bug).
+    #[error("{0}: not in the corpus")]
+    NotInCorpus(String),
+    /// A perturbed copy cannot be made.
+    #[error("{name}: augmentation ({draw}): {error}")]
+    Copy {
+        /// The utterance copied.
+        name: String,
+        /// The copy's draw.
+        draw: String,
+        /// Why.
+        error: CopyError,
+    },
+}
+
+/// Why one perturbed copy cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum CopyError {
+    /// The recording has no sound to perturb.
+    #[error("the recording is silent")]
+    Silent,
+    /// The draw's vocal-tract factor is outside what the filterbank warps.
+    #[error("vocal-tract warp out of range")]
+    Warp,
+    /// The perturbation failed.
+    #[error(transparent)]
+    Perturb(#[from] PerturbError),
+    /// Features of the copy cannot be extracted.
+    #[error(transparent)]
+    Features(#[from] FeatureConfigError),
 }
 
 impl From<candle_core::Error> for TrainError {

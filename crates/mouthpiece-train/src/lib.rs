@@ -49,7 +49,7 @@ pub use mouthpiece_perturb::rng;
 pub mod trainer;
 
 pub use dataset::{DataSummary, Dataset, NormStats, Utterance};
-pub use error::TrainError;
+pub use error::{CopyError, LoadError, TrainError};
 pub use network::Network;
 pub use pipeline::{configure_process, run, TrainJob, TrainReport};
 pub use recipe::Recipe;

@@ -329,9 +329,8 @@ fn load_data(
     let (mut train_set, train_summary) = pool.install(|| load_corpus(&train_corpus, &opts));
     let (val_set, val_summary) = pool.install(|| load_corpus(&val_corpus, &opts));
     if let Some(spec) = &job.recipe.augment {
-        let copies = pool
-            .install(|| add_copies(&mut train_set, &train_corpus, &opts, spec, job.seed))
-            .map_err(TrainError::Invalid)?;
+        let copies =
+            pool.install(|| add_copies(&mut train_set, &train_corpus, &opts, spec, job.seed))?;
         observer.info(&format!(
             "augmentation: {} perturbed copies ({} from the feature cache); each epoch trains \
              on one version of every recording",
