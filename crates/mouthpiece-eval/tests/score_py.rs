@@ -59,13 +59,26 @@ for spk in sys.argv[4].split(","):
             out[rel] = [ref, s.sample(s.read_cues(os.path.join(pred, rel + ".tsv")), len(ref))]
 print(json.dumps(out))
 "#;
+    let gt = shared.join("corpora/vcc2016/eval");
+    let speakers = SPEAKERS.join(",");
+    python_json(
+        DUMP,
+        shared,
+        &[gt.as_os_str(), pred.as_os_str(), speakers.as_ref()],
+    )
+}
+
+/// What the Python program `code` prints as JSON when run with score.py's path and `args`.
+fn python_json<T: serde::de::DeserializeOwned>(
+    code: &str,
+    shared: &Path,
+    args: &[&std::ffi::OsStr],
+) -> T {
     let output = Command::new("python3")
         .arg("-c")
-        .arg(DUMP)
+        .arg(code)
         .arg(shared.join("tools/score.py"))
-        .arg(shared.join("corpora/vcc2016/eval"))
-        .arg(pred)
-        .arg(SPEAKERS.join(","))
+        .args(args)
         .output()
         .unwrap();
     assert!(
@@ -135,19 +148,7 @@ out = subprocess.run([sys.executable] + sys.argv[1:] + ["--json"], capture_outpu
 exact = lambda v: {a: repr(b) for a, b in v.items()} if isinstance(v, dict) else repr(v)
 print(json.dumps({k: exact(v) for k, v in json.loads(out).items()}))
 "#;
-    let output = Command::new("python3")
-        .arg("-c")
-        .arg(WRAP)
-        .arg(shared.join("tools/score.py"))
-        .args([gt, pred])
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).unwrap()
+    python_json(WRAP, shared, &[gt.as_os_str(), pred.as_os_str()])
 }
 
 /// Every figure of score.py equals ours exactly (`None` is JSON `null` on our side).

@@ -61,6 +61,18 @@ fn assert_mono_16k(a: &Audio, source_rate: u32, channels: usize, len: usize) {
     assert!((a.duration_s - len as f64 / 16_000.0).abs() < 1e-12);
 }
 
+/// Loads the clip encoded as `name` (at `source_rate` with `channels`), checks that it is
+/// mono 16 kHz, full length and not shifted (within ±`max_lag`), and fits it to the reference:
+/// the audio, gain and residual.
+fn aligned_clip(name: &str, source_rate: u32, channels: usize, max_lag: i64) -> (Audio, f64, f64) {
+    let a = load(name);
+    assert_mono_16k(&a, source_rate, channels, CLIP_LEN);
+    let r = reference();
+    assert_eq!(best_lag(&r, &a.samples, max_lag), 0, "{name}");
+    let (gain, residual) = fit(&r, &a.samples);
+    (a, gain, residual)
+}
+
 #[test]
 fn wav_16k_decodes_as_is() {
     let a = load("clip-16k.wav");
@@ -100,11 +112,7 @@ fn wav_8_bit_is_within_one_step() {
 /// Left = clip, right = clip / 2: the average is 0.75 × clip, aligned to the sample.
 #[test]
 fn stereo_44k_is_averaged_and_resampled_in_place() {
-    let a = load("clip-44k-stereo.wav");
-    assert_mono_16k(&a, 44_100, 2, CLIP_LEN);
-    let r = reference();
-    assert_eq!(best_lag(&r, &a.samples, 50), 0);
-    let (gain, residual) = fit(&r, &a.samples);
+    let (_, gain, residual) = aligned_clip("clip-44k-stereo.wav", 44_100, 2, 50);
     assert!((gain - 0.75).abs() < 0.005, "gain {gain}");
     assert!(residual < 0.02, "residual {residual}");
 }
@@ -113,12 +121,8 @@ fn stereo_44k_is_averaged_and_resampled_in_place() {
 /// has the clip's exact length and timing.
 #[test]
 fn tagged_mp3_is_gapless_and_aligned() {
-    let a = load("clip.mp3");
-    assert_mono_16k(&a, 16_000, 1, CLIP_LEN);
+    let (a, gain, residual) = aligned_clip("clip.mp3", 16_000, 1, 1200);
     assert!(a.warnings.is_empty(), "{:?}", a.warnings);
-    let r = reference();
-    assert_eq!(best_lag(&r, &a.samples, 1200), 0);
-    let (gain, residual) = fit(&r, &a.samples);
     assert!(
         gain > 0.9 && residual < 0.1,
         "gain {gain} residual {residual}"
@@ -139,11 +143,7 @@ fn untagged_mp3_keeps_only_the_encoder_delay() {
 
 #[test]
 fn ogg_vorbis_is_aligned() {
-    let a = load("clip.ogg");
-    assert_mono_16k(&a, 16_000, 1, CLIP_LEN);
-    let r = reference();
-    assert_eq!(best_lag(&r, &a.samples, 1200), 0);
-    let (gain, residual) = fit(&r, &a.samples);
+    let (_, gain, residual) = aligned_clip("clip.ogg", 16_000, 1, 1200);
     assert!(
         (gain - 1.0).abs() < 0.02 && residual < 0.15,
         "gain {gain} residual {residual}"

@@ -6,7 +6,7 @@ mod common;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-use common::stderr;
+use common::{assert_fails_with, stderr};
 use mouthpiece_core::Model;
 
 fn fixture(name: &str) -> PathBuf {
@@ -57,19 +57,9 @@ fn a_token_from_the_option_or_the_environment_allows_it() {
 #[test]
 fn bad_tokens_and_origins_are_usage_errors() {
     let out = live(&["--serve", "--token", "short"], None);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("access token must be"),
-        "{}",
-        stderr(&out)
-    );
+    assert_fails_with(&out, 2, "access token must be");
     let out = live(&["--serve", "--allow-origin", "studio.lan"], None);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        stderr(&out).contains("is not an origin"),
-        "{}",
-        stderr(&out)
-    );
+    assert_fails_with(&out, 2, "is not an origin");
 }
 
 #[test]

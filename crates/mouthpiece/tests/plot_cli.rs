@@ -11,6 +11,13 @@ use common::printed;
 
 use mouthpiece_plot::{png, CHART_HEIGHT, CHART_WIDTH, SERIES_COLOURS};
 
+/// Runs `mouthpiece plot ARGS…`, which must succeed and report `summary`.
+fn plot_succeeds(args: &[&str], summary: &str) {
+    let out = plot(args);
+    assert!(out.status.success(), "{}", printed(&out));
+    assert!(printed(&out).contains(summary), "{}", printed(&out));
+}
+
 fn plot(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
         .arg("plot")
@@ -122,13 +129,7 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
         "--y-label",
         "12-set accuracy",
     ];
-    let out = plot(&args);
-    assert!(out.status.success(), "{}", printed(&out));
-    assert!(
-        printed(&out).contains("3 series, 7 points"),
-        "{}",
-        printed(&out)
-    );
+    plot_succeeds(&args, "3 series, 7 points");
 
     // Two lines with error bars, and one point (plus each legend swatch).
     assert_chart_of_three_series(&out_png, 50);
@@ -211,13 +212,7 @@ fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
         "--y-label",
         "% of frames",
     ];
-    let out = plot(&args);
-    assert!(out.status.success(), "{}", printed(&out));
-    assert!(
-        printed(&out).contains("3 series, 4 categories, 11 bars"),
-        "{}",
-        printed(&out)
-    );
+    plot_succeeds(&args, "3 series, 4 categories, 11 bars");
 
     // Bars several pixels wide and tall, plus the legend swatch.
     assert_chart_of_three_series(&out_png, 1000);

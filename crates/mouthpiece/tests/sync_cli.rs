@@ -5,7 +5,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{fixtures, mouthpiece, seeded_model, stderr};
+use common::{assert_fails_with, fixtures, mouthpiece, seeded_model, stderr};
 use mouthpiece_core::Fps;
 use mouthpiece_io::cues::{read_cues, read_cues_file_with, CueFormat, ReadOptions};
 
@@ -198,12 +198,7 @@ fn a_file_that_is_not_a_model_is_refused_by_name() {
         "-m",
         input.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        stderr(&out).contains("clip-16k.wav is not a usable model file"),
-        "{}",
-        stderr(&out)
-    );
+    assert_fails_with(&out, 1, "clip-16k.wav is not a usable model file");
 }
 
 #[test]

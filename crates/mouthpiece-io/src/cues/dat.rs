@@ -168,6 +168,20 @@ mod tests {
     use super::super::{cues_to_string, read_cues_with, CueFormat};
     use super::*;
 
+    /// Matching write and read options for DAT at `fps`.
+    fn options(fps: Fps, preston_blair: bool) -> (WriteOptions<'static>, ReadOptions) {
+        let write = WriteOptions {
+            dat_fps: fps,
+            dat_preston_blair: preston_blair,
+            ..WriteOptions::default()
+        };
+        let read = ReadOptions {
+            dat_fps: fps,
+            dat_preston_blair: preston_blair,
+        };
+        (write, read)
+    }
+
     #[test]
     fn frame_numbers_follow_rhubarb() {
         let n = |fps: u32, cs| frame_number(Fps::from(fps), cs);
@@ -207,16 +221,9 @@ mod tests {
         );
         let tsv = cues_to_string(&track, CueFormat::Tsv, &WriteOptions::default()).unwrap();
         assert_eq!(tsv, "0.00\tX\n33.40\tB\n1001.00\tC\n1001.33\tX\n");
-        let opts = WriteOptions {
-            dat_fps: fps,
-            ..WriteOptions::default()
-        };
-        let dat = cues_to_string(&track, CueFormat::Dat, &opts).unwrap();
+        let (write, read) = options(fps, false);
+        let dat = cues_to_string(&track, CueFormat::Dat, &write).unwrap();
         assert_eq!(dat, "MohoSwitch1\n1 X\n1001 B\n30001 C\n30010 X\n");
-        let read = ReadOptions {
-            dat_fps: fps,
-            ..ReadOptions::default()
-        };
         let back = read_cues_with(&dat, CueFormat::Dat, "a.dat", &read).unwrap();
         assert_eq!(back.cues[2].start, 1001.0);
     }
@@ -251,16 +258,9 @@ mod tests {
     #[test]
     fn preston_blair_names_round_trip() {
         let track = CueTrack::from_starts("", 0.5, [(0.0, "X"), (0.25, "A")]);
-        let opts = WriteOptions {
-            dat_preston_blair: true,
-            ..WriteOptions::default()
-        };
+        let (opts, read_opts) = options(Fps::from(24), true);
         let text = cues_to_string(&track, CueFormat::Dat, &opts).unwrap();
         assert_eq!(text, "MohoSwitch1\n1 rest\n7 MBP\n13 rest\n");
-        let read_opts = ReadOptions {
-            dat_preston_blair: true,
-            ..ReadOptions::default()
-        };
         let back = read_cues_with(&text, CueFormat::Dat, "a.dat", &read_opts).unwrap();
         assert_eq!(back, track);
         let papagayo = "MohoSwitch1\n1 rest\n3 WQ\n9 rest\n";

@@ -337,25 +337,25 @@ mod tests {
             dat_fps(&["--datFrameRate", "5", "a.wav"]),
             Ok(Fps::from(24))
         );
-        assert_eq!(
-            dat_fps(&["-f", "dat", "--datFrameRate", "30", "a.wav"]),
-            Ok(Fps::from(30))
-        );
-        assert_eq!(
-            dat_fps(&["-f", "dat", "--datFrameRate", "12", "a.wav"]),
-            Ok(Fps::from(12))
-        );
-        assert_eq!(
-            dat_fps(&["-f", "dat", "--datFrameRate", "29.97", "a.wav"]),
-            Ok(Fps::ntsc(30))
-        );
-        assert_eq!(
-            dat_fps(&["-f", "dat", "--datFrameRate", "101", "a.wav"]),
-            Err("Frame rate must be between 1 and 100 fps.".into())
-        );
-        assert!(dat_fps(&["-f", "dat", "--datFrameRate", "29.5", "a.wav"])
-            .unwrap_err()
-            .contains("29.5 is neither a whole number nor an NTSC rate"));
+        for (rate, fps) in [
+            ("30", Fps::from(30)),
+            ("12", Fps::from(12)),
+            ("29.97", Fps::ntsc(30)),
+        ] {
+            let args = ["-f", "dat", "--datFrameRate", rate, "a.wav"];
+            assert_eq!(dat_fps(&args), Ok(fps), "{rate}");
+        }
+        for (rate, error) in [
+            ("101", "Frame rate must be between 1 and 100 fps."),
+            (
+                "29.5",
+                "Frame rate 29.5 is neither a whole number nor an NTSC rate (23.976, 29.97, \
+                 59.94); Mouthpiece writes DAT files at those only.",
+            ),
+        ] {
+            let args = ["-f", "dat", "--datFrameRate", rate, "a.wav"];
+            assert_eq!(dat_fps(&args), Err(error.into()), "{rate}");
+        }
     }
 
     #[test]
