@@ -37,6 +37,7 @@ pub enum StepPattern {
 }
 
 impl StepPattern {
+    /// The pattern's name in options and reports.
     pub fn id(self) -> &'static str {
         match self {
             StepPattern::Symmetric2 => "symmetric2",
@@ -67,6 +68,7 @@ pub struct DtwConfig {
     pub min_band: usize,
     /// Half-width never above this many frames (bounds memory on long files).
     pub max_band: usize,
+    /// The local step pattern.
     pub step: StepPattern,
 }
 
@@ -102,7 +104,9 @@ pub struct Alignment {
     pub normalised_cost: f64,
     /// The band half-width used, in frames.
     pub half_width: usize,
+    /// Reference frames.
     pub n: usize,
+    /// Target frames.
     pub m: usize,
 }
 
@@ -126,14 +130,23 @@ impl Alignment {
 /// Why no alignment was found.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum DtwError {
+    /// A sequence has no frames.
     #[error("empty sequence ({n} reference frames, {m} target frames)")]
-    Empty { n: usize, m: usize },
+    Empty {
+        /// Reference frames.
+        n: usize,
+        /// Target frames.
+        m: usize,
+    },
     /// The band or the slope constraint leaves no path from start to end (e.g. one sequence is
     /// more than twice the other's length under `SymmetricP1`).
     #[error("no warping path within the band (±{half_width} frames) and slope limits for {n} vs {m} frames")]
     NoPath {
+        /// Reference frames.
         n: usize,
+        /// Target frames.
         m: usize,
+        /// The band half-width, in frames.
         half_width: usize,
     },
 }

@@ -23,6 +23,7 @@ pub enum DtwFeatures {
 }
 
 impl DtwFeatures {
+    /// The feature kind's name in options and reports.
     pub fn id(self) -> &'static str {
         match self {
             DtwFeatures::Mfcc => "mfcc",
@@ -54,8 +55,11 @@ impl std::str::FromStr for DtwFeatures {
 /// A recording's DTW frames: row-major, `dim` values per 10 ms step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DtwFrames {
+    /// `frames × dim` values, row-major.
     pub data: Vec<f32>,
+    /// Values per step.
     pub dim: usize,
+    /// Steps.
     pub frames: usize,
 }
 

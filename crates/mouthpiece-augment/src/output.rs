@@ -50,7 +50,9 @@ pub fn chosen_pairs(outcome: &Outcome) -> BTreeMap<usize, usize> {
 /// One label file to write: an item and its track.
 #[derive(Clone, Copy, Debug)]
 pub struct LabelFile<'a> {
+    /// The corpus item's index.
     pub item: usize,
+    /// Its transferred track.
     pub track: &'a VisemeTrack,
     /// The audio's duration: the last cue runs to it.
     pub duration_s: f64,
@@ -97,9 +99,13 @@ pub fn label_files<'a>(
 /// The files written for one item.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PlannedFile {
+    /// The corpus item's index.
     pub item: usize,
+    /// The label file written.
     pub label: PathBuf,
+    /// The link to the audio, beside the label file.
     pub link: PathBuf,
+    /// The audio it links to.
     pub audio: PathBuf,
 }
 

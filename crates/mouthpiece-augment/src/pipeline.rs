@@ -20,9 +20,13 @@ use crate::transfer::{frame_count, transfer_track};
 /// Everything that decides an augmentation run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AugmentConfig {
+    /// The alignment's band and step pattern.
     pub dtw: DtwConfig,
+    /// The features the alignment compares.
     pub features: DtwFeatures,
+    /// The bounds past which a pair is rejected.
     pub bounds: Bounds,
+    /// Which pairs are aligned.
     pub plan: PlanOptions,
     /// Frame rate of the tracks (the reference tracks' 24 fps).
     pub fps: u32,
@@ -60,20 +64,28 @@ impl AugmentConfig {
 /// A recording as DTW sees it, computed once.
 #[derive(Clone, Debug)]
 pub struct Recording {
+    /// Its DTW features.
     pub frames: DtwFrames,
+    /// Its length in samples.
     pub samples: usize,
+    /// Its length in seconds.
     pub duration_s: f64,
 }
 
 /// What happened to one pair.
 #[derive(Clone, Debug)]
 pub struct PairResult {
+    /// The recordings aligned.
     pub pair: Pair,
+    /// The reference's duration, in seconds.
     pub reference_s: f64,
+    /// The target's duration, in seconds.
     pub target_s: f64,
+    /// Target duration over reference duration.
     pub duration_ratio: f64,
     /// Normalised DTW cost, when an alignment was made.
     pub cost: Option<f64>,
+    /// The band half-width, when an alignment was made.
     pub half_width: Option<usize>,
     /// Target frames at `fps`.
     pub target_frames: usize,
@@ -82,10 +94,12 @@ pub struct PairResult {
     /// The transferred track, when an alignment was made (also for rejected pairs when
     /// `align_rejected`).
     pub track: Option<VisemeTrack>,
+    /// Why the pair was rejected, if it was.
     pub rejection: Option<Rejection>,
 }
 
 impl PairResult {
+    /// Whether the pair passed the bounds.
     pub fn accepted(&self) -> bool {
         self.rejection.is_none()
     }
@@ -93,8 +107,11 @@ impl PairResult {
 
 /// A run's results; `recordings[k]` and `references[k]` are indexed like the corpus items.
 pub struct Outcome {
+    /// Every pair planned, in order.
     pub pairs: Vec<PairResult>,
+    /// Each item's DTW recording, where one was needed.
     pub recordings: Vec<Option<Result<Recording, AugmentError>>>,
+    /// Each item's reference track, where one was needed.
     pub references: Vec<Option<Result<VisemeTrack, AugmentError>>>,
 }
 

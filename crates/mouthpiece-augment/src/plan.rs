@@ -52,6 +52,7 @@ impl ReferenceSpec {
         Ok(ReferenceSpec::Speakers(speakers))
     }
 
+    /// Whether `item` is one of the reference recordings.
     pub fn is_reference(&self, item: &CorpusItem) -> bool {
         match self {
             ReferenceSpec::All => true,
@@ -100,7 +101,9 @@ pub struct PlanOptions {
 /// One alignment to make: indices into the corpus items.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Pair {
+    /// The reference recording (its track is transferred).
     pub reference: usize,
+    /// The target recording (it receives the track).
     pub target: usize,
     /// Both genders known and equal, or both unknown (a corpus without genders is one group).
     pub same_gender: bool,

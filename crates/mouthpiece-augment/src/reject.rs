@@ -31,9 +31,19 @@ impl Default for Bounds {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Rejection {
     /// The durations differ by more than the bound.
-    DurationRatio { ratio: f64, max: f64 },
+    DurationRatio {
+        /// The longer duration over the shorter.
+        ratio: f64,
+        /// The bound.
+        max: f64,
+    },
     /// The alignment's normalised cost is above the bound.
-    Cost { cost: f64, max: f64 },
+    Cost {
+        /// The normalised cost.
+        cost: f64,
+        /// The bound.
+        max: f64,
+    },
     /// DTW found no path within the band and slope limits.
     NoPath(String),
     /// A file could not be read or its track built.

@@ -22,8 +22,11 @@ use crate::transfer::{linear_warp, transfer_track};
 /// Frame counts of agreement.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Agreement {
+    /// Frames compared.
     pub frames: usize,
+    /// Of them, with the same 12-set viseme.
     pub same_viseme: usize,
+    /// Of them, with the same mouth class.
     pub same_mouth: usize,
 }
 
@@ -39,6 +42,7 @@ impl Agreement {
         out
     }
 
+    /// Adds `other`'s counts.
     pub fn add(&mut self, other: Agreement) {
         self.frames += other.frames;
         self.same_viseme += other.same_viseme;
@@ -50,6 +54,7 @@ impl Agreement {
         self.same_viseme as f64 / self.frames as f64
     }
 
+    /// Share of frames with the same mouth class (NaN without frames).
     pub fn mouth_rate(&self) -> f64 {
         self.same_mouth as f64 / self.frames as f64
     }
@@ -58,7 +63,9 @@ impl Agreement {
 /// Figures for a group of pairs.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Group {
+    /// Pairs in the group.
     pub pairs: usize,
+    /// Of them, accepted.
     pub accepted: usize,
     /// Rejected pairs by reason kind.
     pub rejected: BTreeMap<String, usize>,
@@ -71,10 +78,12 @@ pub struct Group {
     /// Every aligned pair, accepted or not: DTW and linear (compares alignment settings
     /// independently of the bounds).
     pub aligned_dtw: Agreement,
+    /// Every aligned pair, linear warp.
     pub aligned_linear: Agreement,
 }
 
 impl Group {
+    /// Share of the pairs rejected (NaN without pairs).
     pub fn rejection_rate(&self) -> f64 {
         (self.pairs - self.accepted) as f64 / self.pairs as f64
     }
@@ -83,15 +92,20 @@ impl Group {
 /// One pair's scores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct PairScore {
+    /// The DTW transfer's agreement with the target's own track.
     pub dtw: Agreement,
+    /// The linear warp's agreement with the target's own track.
     pub linear: Agreement,
 }
 
 /// The whole validation.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Validation {
+    /// All pairs.
     pub all: Group,
+    /// Pairs of the same gender.
     pub same_gender: Group,
+    /// Pairs of different genders.
     pub cross_gender: Group,
     /// Keyed `REF->TARGET` by speaker.
     pub per_speaker_pair: BTreeMap<String, Group>,

@@ -8,8 +8,11 @@ use crate::viseme::Viseme;
 /// One labelled phone interval, in seconds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhoneInterval {
+    /// Start, in seconds.
     pub start: f64,
+    /// End, in seconds.
     pub end: f64,
+    /// The phone (CMUdict, stress digits allowed) or an empty or silence label.
     pub label: String,
 }
 
@@ -25,6 +28,7 @@ pub enum AnimatorStyle {
 }
 
 impl AnimatorStyle {
+    /// The style's name on the command line and in metadata.
     pub fn id(self) -> &'static str {
         match self {
             AnimatorStyle::Default => "default",
@@ -56,7 +60,9 @@ impl std::str::FromStr for AnimatorStyle {
 /// A viseme per output frame at a fixed frame rate.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct VisemeTrack {
+    /// Frames per second.
     pub fps: u32,
+    /// One viseme per frame, from frame 0.
     pub frames: Vec<Viseme>,
 }
 

@@ -37,10 +37,13 @@ impl Default for EngineConfig {
 /// Why an engine cannot be built.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
+    /// The frame rate is not one of [`SUPPORTED_FPS`].
     #[error("unsupported output frame rate {0} fps (supported: {list})", list = supported_fps_list())]
     Fps(Fps),
+    /// The model's feature configuration cannot be run.
     #[error(transparent)]
     Features(#[from] FeatureConfigError),
+    /// The input rate cannot be resampled to the model's.
     #[error(transparent)]
     Resampler(#[from] ResampleError),
 }
@@ -52,6 +55,7 @@ pub struct VisemeEvent<'a> {
     pub frame: u64,
     /// Start of the frame in seconds of stream time (`frame / fps`).
     pub time: f64,
+    /// The viseme to show from this frame on.
     pub viseme: Viseme,
     /// The model's class probabilities for the 10 ms step sampled for this frame (before the
     /// filter), in viseme index order.
@@ -59,6 +63,7 @@ pub struct VisemeEvent<'a> {
 }
 
 impl VisemeEvent<'_> {
+    /// A copy that owns its probabilities.
     pub fn to_owned(&self) -> OwnedVisemeEvent {
         let mut probabilities = [0.0; NUM_VISEMES];
         probabilities.copy_from_slice(self.probabilities);
@@ -74,9 +79,13 @@ impl VisemeEvent<'_> {
 /// A [`VisemeEvent`] that owns its probabilities.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OwnedVisemeEvent {
+    /// Output frame index at the output rate.
     pub frame: u64,
+    /// Start of the frame in seconds of stream time.
     pub time: f64,
+    /// The viseme to show from this frame on.
     pub viseme: Viseme,
+    /// The model's class probabilities for the frame, by viseme index.
     pub probabilities: [f32; NUM_VISEMES],
 }
 
@@ -111,6 +120,7 @@ struct Decoder {
 }
 
 impl LipSync {
+    /// An engine running `model` as `config` says, or why it cannot.
     pub fn new(model: &Model, config: EngineConfig) -> Result<Self, EngineError> {
         if !SUPPORTED_FPS.contains(&config.fps) {
             return Err(EngineError::Fps(config.fps));

@@ -50,6 +50,7 @@ impl NoiseFilter {
         Some(self.last)
     }
 
+    /// Forgets the predictions so far.
     pub fn reset(&mut self) {
         *self = NoiseFilter::default();
     }
@@ -94,10 +95,12 @@ impl FrameRateConverter {
         Some(self.next_frame - 1)
     }
 
+    /// Output frame rate.
     pub fn fps(&self) -> Fps {
         self.fps
     }
 
+    /// Starts again at frame 0.
     pub fn reset(&mut self) {
         self.next_frame = 0;
     }
@@ -122,6 +125,7 @@ impl Default for MinimumDuration {
 }
 
 impl MinimumDuration {
+    /// Takes the next frame's candidate viseme; returns the viseme shown on it.
     pub fn push(&mut self, candidate: Viseme) -> Viseme {
         if candidate != self.current && self.shown >= 2 {
             self.current = candidate;
@@ -132,6 +136,7 @@ impl MinimumDuration {
         self.current
     }
 
+    /// Starts again at rest.
     pub fn reset(&mut self) {
         *self = MinimumDuration::default();
     }
@@ -152,10 +157,12 @@ pub struct FilteredFrame {
     pub frame: u64,
     /// The 100 Hz step sampled for this frame.
     pub step: u64,
+    /// The viseme shown on the frame.
     pub viseme: Viseme,
 }
 
 impl VisemeFilter {
+    /// A filter from `steps_per_second` predictions to `fps` frames.
     pub fn new(fps: Fps, steps_per_second: u32) -> Self {
         VisemeFilter {
             noise: NoiseFilter::default(),
@@ -176,6 +183,7 @@ impl VisemeFilter {
         })
     }
 
+    /// Output frame rate.
     pub fn fps(&self) -> Fps {
         self.rate.fps()
     }
@@ -185,6 +193,7 @@ impl VisemeFilter {
         self.rate.step_of_frame(k)
     }
 
+    /// Forgets the stream so far.
     pub fn reset(&mut self) {
         self.noise.reset();
         self.rate.reset();

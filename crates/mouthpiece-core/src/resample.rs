@@ -30,9 +30,18 @@ pub enum ResampleError {
     #[error(
         "unsupported input sample rate {0} Hz (expected {MIN_INPUT_RATE}–{MAX_INPUT_RATE} Hz)"
     )]
+    /// The input rate is outside [`MIN_INPUT_RATE`]..=[`MAX_INPUT_RATE`].
     Rate(u32),
+    /// rubato refused the conversion.
     #[error("cannot resample {from} Hz to {to} Hz: {reason}")]
-    Construction { from: u32, to: u32, reason: String },
+    Construction {
+        /// The input rate.
+        from: u32,
+        /// The output rate.
+        to: u32,
+        /// rubato's reason.
+        reason: String,
+    },
 }
 
 /// Samples beyond ±16 (24 dB over full scale; no real input comes near) are clipped there.

@@ -13,29 +13,47 @@ use std::str::FromStr;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 #[repr(u8)]
 pub enum Viseme {
+    /// The rest mouth, closed and relaxed.
     #[default]
     Neutral = 0,
+    /// `Ah`: open.
     Ah = 1,
+    /// `D`: teeth together, tongue behind them.
     D = 2,
+    /// `Ee`: wide, teeth showing.
     Ee = 3,
+    /// `F`: lower lip under the upper teeth.
     F = 4,
+    /// `L`: open, tongue up.
     L = 5,
+    /// `M`: lips closed (M, B, P).
     M = 6,
+    /// `Oh`: round and open.
     Oh = 7,
+    /// `R`: rounded, slightly open.
     R = 8,
+    /// `S`: teeth together.
     S = 9,
+    /// `Uh`: slightly open.
     Uh = 10,
+    /// `W-Oo`: small and round.
     WOo = 11,
 }
 
 /// The six mouth classes: the common ground on which systems with different charts are compared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum MouthClass {
+    /// The rest mouth.
     Rest,
+    /// Lips closed.
     Closed,
+    /// Teeth showing, together or nearly.
     Teeth,
+    /// Open.
     Open,
+    /// Rounded lips.
     Round,
+    /// Lower lip against the upper teeth.
     LipTeeth,
 }
 
@@ -62,10 +80,12 @@ impl Viseme {
     /// The rest shape shown in silence.
     pub const REST: Viseme = Viseme::Neutral;
 
+    /// The model's output index.
     pub fn index(self) -> usize {
         self as usize
     }
 
+    /// The viseme of output index `index`.
     pub fn from_index(index: usize) -> Option<Viseme> {
         Self::ALL.get(index).copied()
     }
@@ -75,6 +95,7 @@ impl Viseme {
         VISEME_ROWS[self.index()].name
     }
 
+    /// The mouth class of the shape.
     pub fn mouth_class(self) -> MouthClass {
         VISEME_ROWS[self.index()].class
     }
@@ -87,6 +108,7 @@ impl fmt::Display for Viseme {
 }
 
 impl MouthClass {
+    /// All classes, in index order.
     pub const ALL: [MouthClass; 6] = [
         MouthClass::Rest,
         MouthClass::Closed,
@@ -96,6 +118,7 @@ impl MouthClass {
         MouthClass::LipTeeth,
     ];
 
+    /// The class's name in reports.
     pub fn name(self) -> &'static str {
         match self {
             MouthClass::Rest => "rest",
@@ -153,6 +176,7 @@ pub enum VisemeSet {
 }
 
 impl VisemeSet {
+    /// All charts.
     pub const ALL: [VisemeSet; 3] = [VisemeSet::Ch12, VisemeSet::Rhubarb, VisemeSet::ToonBoom];
 
     /// The command-line / metadata identifier (`ch12`, `rhubarb`, `toonboom`).

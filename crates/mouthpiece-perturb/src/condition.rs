@@ -13,11 +13,20 @@ pub enum Condition {
     /// The recording as it is.
     Clean,
     /// Gaussian white noise at this SNR (dB, against the active speech level).
-    White { snr_db: f32 },
+    White {
+        /// Speech level over noise level, in dB.
+        snr_db: f32,
+    },
     /// Six-talker babble from the other recordings being scored, at this SNR.
-    Babble { snr_db: f32 },
+    Babble {
+        /// Speech level over babble level, in dB.
+        snr_db: f32,
+    },
     /// A synthetic room with this reverberation time.
-    Reverb { rt60_s: f32 },
+    Reverb {
+        /// Time for the reverberation to decay by 60 dB, in seconds.
+        rt60_s: f32,
+    },
     /// The 300–3400 Hz band of an 8 kHz telephone line.
     Telephone,
 }

@@ -12,28 +12,51 @@ const METADATA_KEY: &str = "mouthpiece";
 /// Why a model file cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    /// The file is not a safetensors container.
     #[error("not a safetensors file: {0}")]
     Container(String),
+    /// The container has no Mouthpiece metadata.
     #[error("no Mouthpiece metadata (the safetensors header has no `{METADATA_KEY}` entry)")]
     MissingMetadata,
+    /// The metadata is not valid JSON of a model.
     #[error("invalid metadata JSON: {0}")]
     Metadata(String),
+    /// A format or version this build cannot read.
     #[error("unsupported model format {format:?} version {version} (this build reads {MODEL_FORMAT:?} version {MODEL_FORMAT_VERSION})")]
-    Version { format: String, version: u32 },
+    Version {
+        /// The file's format name.
+        format: String,
+        /// The file's format version.
+        version: u32,
+    },
+    /// A tensor the model needs is absent.
     #[error("missing tensor `{0}`")]
     MissingTensor(String),
+    /// A tensor is not 32-bit float.
     #[error("tensor `{name}` has dtype {dtype}, expected F32")]
-    Dtype { name: String, dtype: String },
+    Dtype {
+        /// The tensor.
+        name: String,
+        /// Its element type.
+        dtype: String,
+    },
+    /// A tensor has the wrong shape.
     #[error("tensor `{name}` has shape {got:?}, expected {expected:?}")]
     Shape {
+        /// The tensor.
         name: String,
+        /// Its shape in the file.
         got: Vec<usize>,
+        /// The shape the metadata implies.
         expected: Vec<usize>,
     },
+    /// A tensor holds NaN or infinite values.
     #[error("tensor `{0}` contains NaN or infinite values")]
     NonFinite(String),
+    /// A normalisation standard deviation is not positive.
     #[error("normalisation std must be positive (dimension {0})")]
     BadStd(usize),
+    /// The tensors and the metadata disagree.
     #[error("inconsistent model: {0}")]
     Inconsistent(String),
 }

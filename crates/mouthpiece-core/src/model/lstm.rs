@@ -10,17 +10,23 @@
 /// The weights of the LSTM and its linear output layer, as stored in a model file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LstmWeights {
+    /// Input (feature) dimension F.
     pub input: usize,
+    /// Hidden units H.
     pub hidden: usize,
+    /// Output classes C.
     pub classes: usize,
     /// `[4H, F]`, row-major.
     pub weight_ih: Vec<f32>,
     /// `[4H, H]`, row-major.
     pub weight_hh: Vec<f32>,
+    /// `[4H]`.
     pub bias_ih: Vec<f32>,
+    /// `[4H]`.
     pub bias_hh: Vec<f32>,
     /// `[C, H]`, row-major.
     pub output_weight: Vec<f32>,
+    /// `[C]`.
     pub output_bias: Vec<f32>,
 }
 
@@ -89,6 +95,7 @@ pub struct LstmState {
 }
 
 impl Lstm {
+    /// An LSTM with these weights.
     pub fn new(w: &LstmWeights) -> Self {
         let (f, h) = (w.input, w.hidden);
         let mut gates_weight_t = vec![0.0; (f + h) * 4 * h];
@@ -117,14 +124,17 @@ impl Lstm {
         }
     }
 
+    /// Input dimension.
     pub fn input_size(&self) -> usize {
         self.input
     }
 
+    /// Hidden units.
     pub fn hidden_size(&self) -> usize {
         self.hidden
     }
 
+    /// Output classes.
     pub fn classes(&self) -> usize {
         self.classes
     }
@@ -163,6 +173,7 @@ impl Lstm {
 }
 
 impl LstmState {
+    /// Zeroes the hidden and cell state.
     pub fn reset(&mut self) {
         self.xh.fill(0.0);
         self.cell.fill(0.0);

@@ -32,12 +32,15 @@ pub const MODEL_FORMAT_VERSION: u32 = 1;
 /// Everything about a model except its tensors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelMetadata {
+    /// The format name, [`MODEL_FORMAT`].
     pub format: String,
+    /// The format version, [`MODEL_FORMAT_VERSION`].
     pub format_version: u32,
     /// The feature pipeline the model was trained on; the engine runs exactly this.
     pub features: FeatureConfig,
     /// The viseme set of the outputs (`ch12`) and the output names in order.
     pub viseme_set: String,
+    /// The output names, in output order.
     pub visemes: Vec<String>,
     /// LSTM hidden size (the paper: 200).
     pub hidden: usize,
@@ -107,26 +110,32 @@ impl Model {
         model
     }
 
+    /// Everything about the model but its tensors.
     pub fn metadata(&self) -> &ModelMetadata {
         &self.metadata
     }
 
+    /// The metadata, to amend (provenance, when exporting).
     pub fn metadata_mut(&mut self) -> &mut ModelMetadata {
         &mut self.metadata
     }
 
+    /// The LSTM and output layer.
     pub fn weights(&self) -> &LstmWeights {
         &self.weights
     }
 
+    /// Feature normalisation means, one per dimension.
     pub fn norm_mean(&self) -> &[f32] {
         &self.norm_mean
     }
 
+    /// Feature normalisation standard deviations, one per dimension.
     pub fn norm_std(&self) -> &[f32] {
         &self.norm_std
     }
 
+    /// Temporal shift d in 10 ms steps.
     pub fn shift(&self) -> usize {
         self.metadata.shift
     }
