@@ -12,7 +12,7 @@ use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
 use crate::fps::{supported_fps_list, Fps, SUPPORTED_FPS};
 use crate::model::lstm::softmax;
-use crate::model::{Lstm, LstmState, Model};
+use crate::model::{Lstm, LstmState, Model, ModelOutputs};
 use crate::resample::{BlockResampler, ResampleError};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
@@ -46,6 +46,9 @@ pub enum EngineError {
     /// The input rate cannot be resampled to the model's.
     #[error(transparent)]
     Resampler(#[from] ResampleError),
+    /// The model outputs phones (the transcript aligner's), not visemes.
+    #[error("this is a phone model (the transcript aligner's), not a viseme model: it cannot drive the engine")]
+    PhoneModel,
 }
 
 /// One output frame.
@@ -124,6 +127,9 @@ impl LipSync {
     pub fn new(model: &Model, config: EngineConfig) -> Result<Self, EngineError> {
         if !SUPPORTED_FPS.contains(&config.fps) {
             return Err(EngineError::Fps(config.fps));
+        }
+        if model.outputs() != ModelOutputs::Visemes {
+            return Err(EngineError::PhoneModel);
         }
         let features = &model.metadata().features;
         // The block the file path uses too, so a microphone gives the samples a file would.

@@ -52,6 +52,7 @@ pub mod filter;
 pub mod fps;
 pub mod model;
 pub mod phones;
+pub mod posteriors;
 pub mod resample;
 pub mod viseme;
 
@@ -61,6 +62,6 @@ pub use features::{
     FeatureMatrix, InputConditioner, SAMPLE_RATE,
 };
 pub use fps::Fps;
-pub use model::{Model, ModelError, ModelMetadata};
+pub use model::{Model, ModelError, ModelMetadata, ModelOutputs};
 pub use resample::{BlockResampler, ResampleError};
 pub use viseme::{MouthClass, Viseme, VisemeSet, NUM_VISEMES};

@@ -102,6 +102,22 @@ pub enum LoadError {
         /// Seconds of audio.
         audio_s: f64,
     },
+    /// A phone model was asked of labels without phones.
+    #[error("{}: a phone model needs a TextGrid with a phones tier, not {kind} labels", labels.display())]
+    NoPhones {
+        /// The label file.
+        labels: PathBuf,
+        /// Its kind.
+        kind: &'static str,
+    },
+    /// A phone of the labels is not one of the model's classes.
+    #[error("{}: {error}", labels.display())]
+    UnknownPhone {
+        /// The label file.
+        labels: PathBuf,
+        /// The phone.
+        error: mouthpiece_core::phones::UnknownPhone,
+    },
     /// A dataset utterance has no item in the corpus it is said to come from (a bug).
     #[error("{0}: not in the corpus")]
     NotInCorpus(String),

@@ -61,6 +61,11 @@ fn every_usage_error_exits_2_and_every_input_failure_1() {
              50, 60",
         ),
         (
+            vec!["sync", clip, "--fps", "29.97", "--dialog", "script.txt"],
+            2,
+            "transcript mode animates whole frame rates only, not 29.97 fps: use --fps 30",
+        ),
+        (
             vec!["sync", clip, "--fps", "fast"],
             2,
             "\"fast\" is not a frame rate",
