@@ -19,7 +19,7 @@ VISEMES: list[str]
 """The 12 visemes by id: 'Neutral' (0, the rest shape), 'Ah', 'D', 'Ee', 'F', 'L', 'M', 'Oh', 'R', 'S', 'Uh', 'W-Oo'."""
 VISEME_SETS: list[str]
 """The mouth charts: 'ch12', 'rhubarb' (A-H, X), 'toonboom' (A-G, X)."""
-SUPPORTED_FPS: list[int]
+SUPPORTED_FPS: list[float]
 """The output frame rates the engine animates at."""
 
 class MouthpieceError(Exception):
@@ -93,7 +93,7 @@ class LipSync:
     @property
     def latency_ms(self) -> float: ...
     @property
-    def fps(self) -> int: ...
+    def fps(self) -> float: ...
     @property
     def sample_rate(self) -> int: ...
 

@@ -4,7 +4,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use mouthpiece_core::viseme::detect_set;
-use mouthpiece_core::{Viseme, VisemeSet};
+use mouthpiece_core::{Fps, Viseme, VisemeSet};
 use mouthpiece_io::cues::{cues_to_string, Cue, CueFormat, CueTrack, WriteOptions};
 
 use crate::{error, frame_rate, viseme_set};
@@ -60,7 +60,7 @@ fn write(
     format: CueFormat,
     sound_file: &str,
     set: Option<&str>,
-    dat_fps: u32,
+    dat_fps: Fps,
     preston_blair: bool,
 ) -> PyResult<String> {
     let Some(duration) = cues.last().map(|c| c.end) else {
@@ -109,21 +109,35 @@ fn rest_shape(set: VisemeSet) -> &'static str {
 #[pyfunction]
 #[pyo3(signature = (cues, viseme_set=None))]
 fn to_tsv(cues: Vec<PyCue>, viseme_set: Option<&str>) -> PyResult<String> {
-    write(cues, CueFormat::Tsv, "", viseme_set, 24, false)
+    write(cues, CueFormat::Tsv, "", viseme_set, Fps::from(24), false)
 }
 
 /// Rhubarb's JSON; `sound_file` goes into its metadata (`mouthpiece sync` writes the file name).
 #[pyfunction]
 #[pyo3(signature = (cues, sound_file="", viseme_set=None))]
 fn to_json(cues: Vec<PyCue>, sound_file: &str, viseme_set: Option<&str>) -> PyResult<String> {
-    write(cues, CueFormat::Json, sound_file, viseme_set, 24, false)
+    write(
+        cues,
+        CueFormat::Json,
+        sound_file,
+        viseme_set,
+        Fps::from(24),
+        false,
+    )
 }
 
 /// Rhubarb's XML; `sound_file` goes into its metadata.
 #[pyfunction]
 #[pyo3(signature = (cues, sound_file="", viseme_set=None))]
 fn to_xml(cues: Vec<PyCue>, sound_file: &str, viseme_set: Option<&str>) -> PyResult<String> {
-    write(cues, CueFormat::Xml, sound_file, viseme_set, 24, false)
+    write(
+        cues,
+        CueFormat::Xml,
+        sound_file,
+        viseme_set,
+        Fps::from(24),
+        false,
+    )
 }
 
 /// A Moho / OpenToonz switch file at `fps`; `preston_blair` names Rhubarb's letters as Preston
@@ -136,7 +150,7 @@ fn to_dat(
     viseme_set: Option<&str>,
     preston_blair: bool,
 ) -> PyResult<String> {
-    let fps = fps.map(frame_rate).transpose()?.unwrap_or(24);
+    let fps = fps.map(frame_rate).transpose()?.unwrap_or(Fps::from(24));
     write(cues, CueFormat::Dat, "", viseme_set, fps, preston_blair)
 }
 

@@ -16,7 +16,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 
-use mouthpiece_core::{Model, Viseme, VisemeSet};
+use mouthpiece_core::{Fps, Model, Viseme, VisemeSet};
 use mouthpiece_sync::{SyncOptions, Synced};
 
 create_exception!(
@@ -93,21 +93,18 @@ pub(crate) fn with_model<T>(
     }
 }
 
-/// The one place the package reads a frame-rate argument: a whole number of frames per second
-/// (24 or 24.0; a rational rate would change this function only).
-pub(crate) fn frame_rate(fps: &Bound<'_, PyAny>) -> PyResult<u32> {
-    if let Ok(whole) = fps.extract::<u32>() {
-        return Ok(whole);
-    }
-    match fps.extract::<f64>() {
-        Ok(value) if value.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&value) => {
-            Ok(value as u32)
-        }
-        _ => Err(PyValueError::new_err(format!(
-            "fps {fps} is not a frame rate; accepted: {}",
-            mouthpiece_core::engine::supported_fps_list()
-        ))),
-    }
+/// The one place the package reads a frame-rate argument: a supported rate by its number
+/// (24, 24.0, or an NTSC rate by its usual name: 23.976, 29.97, 59.94).
+pub(crate) fn frame_rate(fps: &Bound<'_, PyAny>) -> PyResult<Fps> {
+    fps.extract::<f64>()
+        .ok()
+        .and_then(mouthpiece_core::fps::supported_fps_named)
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "fps {fps} is not a supported frame rate; accepted: {}",
+                mouthpiece_core::fps::supported_fps_list()
+            ))
+        })
 }
 
 /// A mouth chart by name (`"ch12"`, `"rhubarb"`, `"toonboom"`).
@@ -133,7 +130,7 @@ fn sync(
     allow_incomplete: bool,
 ) -> PyResult<Vec<cues::PyCue>> {
     let options = SyncOptions {
-        fps: fps.map(frame_rate).transpose()?.unwrap_or(24),
+        fps: fps.map(frame_rate).transpose()?.unwrap_or(Fps::from(24)),
         set: self::viseme_set(viseme_set)?,
         allow_incomplete,
         keep_audio: false,
@@ -263,7 +260,9 @@ fn mouthpiece(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("VISEME_SETS", VisemeSet::ALL.map(VisemeSet::id).to_vec())?;
     m.add(
         "SUPPORTED_FPS",
-        mouthpiece_core::engine::SUPPORTED_FPS.to_vec(),
+        mouthpiece_core::fps::SUPPORTED_FPS
+            .map(Fps::as_f64)
+            .to_vec(),
     )?;
     m.add_class::<PyModel>()?;
     m.add_class::<cues::PyCue>()?;

@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-use mouthpiece_core::{EngineConfig, LipSync, Viseme, VisemeEvent, NUM_VISEMES};
+use mouthpiece_core::{EngineConfig, Fps, LipSync, Viseme, VisemeEvent, NUM_VISEMES};
 
 use crate::{error, frame_rate, viseme_set, with_model, PyModel};
 
@@ -95,7 +95,7 @@ impl PyLipSync {
         fps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyLipSync> {
         let config = EngineConfig {
-            fps: fps.map(frame_rate).transpose()?.unwrap_or(24),
+            fps: fps.map(frame_rate).transpose()?.unwrap_or(Fps::from(24)),
             input_rate: sample_rate,
         };
         with_model(model, |model| {
@@ -153,10 +153,10 @@ impl PyLipSync {
         self.latency_ms
     }
 
-    /// Output frames per second.
+    /// Output frames per second (29.97 for 30000/1001).
     #[getter]
-    fn fps(&self) -> u32 {
-        self.engine.fps()
+    fn fps(&self) -> f64 {
+        self.engine.fps().as_f64()
     }
 
     /// The rate of the pushed samples, in Hz.

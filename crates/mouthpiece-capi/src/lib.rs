@@ -120,8 +120,9 @@ pub extern "C" fn mp_viseme_name(viseme: u32, set: u32) -> *const c_char {
     }
 }
 
-/// The one place the C API turns its frame-rate argument into the engine's (whole frames per
-/// second today; a rational rate would change this function and the argument type only).
-pub(crate) fn frame_rate(fps: u32) -> u32 {
-    fps
+/// The one place the C API turns its frame-rate argument into the engine's: whole frames per
+/// second (NTSC rates are not reachable from C yet; they would change this function and the
+/// argument type only).
+pub(crate) fn frame_rate(fps: u32) -> mouthpiece_core::Fps {
+    mouthpiece_core::Fps::from(fps)
 }

@@ -10,24 +10,17 @@
 use crate::decision::decide;
 use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
+use crate::fps::{supported_fps_list, Fps, SUPPORTED_FPS};
 use crate::model::lstm::softmax;
 use crate::model::{Lstm, LstmState, Model, ModelOutputs};
-use crate::resample::{BlockResampler, ResampleError, MIN_BLOCK};
+use crate::resample::{BlockResampler, ResampleError};
 use crate::viseme::{Viseme, NUM_VISEMES};
-
-/// Output frame rates animation tools use (12: film animated on twos; 50: PAL fields).
-pub const SUPPORTED_FPS: [u32; 6] = [12, 24, 25, 30, 50, 60];
-
-/// [`SUPPORTED_FPS`] as a list in words, for messages.
-pub fn supported_fps_list() -> String {
-    SUPPORTED_FPS.map(|f| f.to_string()).join(", ")
-}
 
 /// How the engine is run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EngineConfig {
-    /// Output frame rate (24 by default; one of [`SUPPORTED_FPS`]).
-    pub fps: u32,
+    /// Output frame rate (24 by default; one of [`SUPPORTED_FPS`]; `Fps::from(30)`).
+    pub fps: Fps,
     /// Sample rate of the pushed audio; anything other than the model's rate is resampled.
     pub input_rate: u32,
 }
@@ -35,7 +28,7 @@ pub struct EngineConfig {
 impl Default for EngineConfig {
     fn default() -> Self {
         EngineConfig {
-            fps: 24,
+            fps: Fps::whole(24),
             input_rate: crate::SAMPLE_RATE,
         }
     }
@@ -44,12 +37,16 @@ impl Default for EngineConfig {
 /// Why an engine cannot be built.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
+    /// The frame rate is not one of [`SUPPORTED_FPS`].
     #[error("unsupported output frame rate {0} fps (supported: {list})", list = supported_fps_list())]
-    Fps(u32),
+    Fps(Fps),
+    /// The model's feature configuration cannot be run.
     #[error(transparent)]
     Features(#[from] FeatureConfigError),
+    /// The input rate cannot be resampled to the model's.
     #[error(transparent)]
     Resampler(#[from] ResampleError),
+    /// The model outputs phones (the transcript aligner's), not visemes.
     #[error("this is a phone model (the transcript aligner's), not a viseme model: it cannot drive the engine")]
     PhoneModel,
 }
@@ -61,6 +58,7 @@ pub struct VisemeEvent<'a> {
     pub frame: u64,
     /// Start of the frame in seconds of stream time (`frame / fps`).
     pub time: f64,
+    /// The viseme to show from this frame on.
     pub viseme: Viseme,
     /// The model's class probabilities for the 10 ms step sampled for this frame (before the
     /// filter), in viseme index order.
@@ -68,6 +66,7 @@ pub struct VisemeEvent<'a> {
 }
 
 impl VisemeEvent<'_> {
+    /// A copy that owns its probabilities.
     pub fn to_owned(&self) -> OwnedVisemeEvent {
         let mut probabilities = [0.0; NUM_VISEMES];
         probabilities.copy_from_slice(self.probabilities);
@@ -83,9 +82,13 @@ impl VisemeEvent<'_> {
 /// A [`VisemeEvent`] that owns its probabilities.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OwnedVisemeEvent {
+    /// Output frame index at the output rate.
     pub frame: u64,
+    /// Start of the frame in seconds of stream time.
     pub time: f64,
+    /// The viseme to show from this frame on.
     pub viseme: Viseme,
+    /// The model's class probabilities for the frame, by viseme index.
     pub probabilities: [f32; NUM_VISEMES],
 }
 
@@ -120,6 +123,7 @@ struct Decoder {
 }
 
 impl LipSync {
+    /// An engine running `model` as `config` says, or why it cannot.
     pub fn new(model: &Model, config: EngineConfig) -> Result<Self, EngineError> {
         if !SUPPORTED_FPS.contains(&config.fps) {
             return Err(EngineError::Fps(config.fps));
@@ -129,7 +133,7 @@ impl LipSync {
         }
         let features = &model.metadata().features;
         // The block the file path uses too, so a microphone gives the samples a file would.
-        let resampler = BlockResampler::new(config.input_rate, features.sample_rate, MIN_BLOCK)?;
+        let resampler = BlockResampler::new(config.input_rate, features.sample_rate)?;
         let steps_per_second = features.sample_rate / features.hop as u32;
         Ok(LipSync {
             resampler,
@@ -147,7 +151,7 @@ impl LipSync {
     }
 
     /// Output frame rate.
-    pub fn fps(&self) -> u32 {
+    pub fn fps(&self) -> Fps {
         self.decoder.filter.fps()
     }
 
@@ -174,8 +178,7 @@ impl LipSync {
     /// Ends the stream: emits the remaining frames of the audio pushed so far (every frame
     /// that starts before its end, i.e. ⌊duration · fps⌋ frames in all) and resets the engine.
     pub fn finish(&mut self, mut on_event: impl FnMut(&VisemeEvent<'_>)) {
-        let fps = self.fps() as u64;
-        self.decoder.frame_limit = self.input_samples * fps / self.input_rate as u64;
+        self.decoder.frame_limit = self.fps().frames_in(self.input_samples, self.input_rate);
         let silence = [0.0f32; 160];
         while self.decoder.frames_out < self.decoder.frame_limit {
             self.feed(&silence, &mut on_event);
@@ -243,7 +246,7 @@ impl Decoder {
         let slot = (out.step % self.probabilities.len() as u64) as usize;
         on_event(&VisemeEvent {
             frame: out.frame,
-            time: out.frame as f64 / self.filter.fps() as f64,
+            time: self.filter.fps().frame_start(out.frame),
             viseme: out.viseme,
             probabilities: &self.probabilities[slot],
         });

@@ -3,8 +3,8 @@
 //! 16 kHz samples, and so the same visemes.
 
 use mouthpiece_core::features::synth::speech_like;
-use mouthpiece_core::resample::{BlockResampler, MIN_BLOCK};
-use mouthpiece_core::{EngineConfig, LipSync, Model, OwnedVisemeEvent, SAMPLE_RATE};
+use mouthpiece_core::resample::BlockResampler;
+use mouthpiece_core::{EngineConfig, Fps, LipSync, Model, OwnedVisemeEvent, SAMPLE_RATE};
 use mouthpiece_io::audio::{decode_audio, Audio};
 use mouthpiece_testkit::wav_f32;
 
@@ -19,7 +19,7 @@ fn recording(rate: u32) -> (Vec<f32>, Audio) {
 /// Pushes `samples` in `chunk`-sized callbacks, without finishing: a live stream so far.
 fn live_events(model: &Model, rate: u32, samples: &[f32], chunk: usize) -> Vec<OwnedVisemeEvent> {
     let config = EngineConfig {
-        fps: 24,
+        fps: Fps::from(24),
         input_rate: rate,
     };
     let mut engine = LipSync::new(model, config).unwrap();
@@ -37,7 +37,7 @@ fn microphone_and_file_give_identical_samples() {
         assert_eq!(file.sample_rate, SAMPLE_RATE);
         // The microphone path's resampler, built as the engine builds it, fed 10 ms callbacks.
         let mut live = Vec::new();
-        let mut resampler = BlockResampler::new(rate, SAMPLE_RATE, MIN_BLOCK).unwrap();
+        let mut resampler = BlockResampler::new(rate, SAMPLE_RATE).unwrap();
         for part in samples.chunks(rate as usize / 100) {
             resampler.push(part, &mut |block| live.extend_from_slice(block));
         }

@@ -5,15 +5,18 @@
 
 use std::path::Path;
 
-use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, Viseme, VisemeEvent, VisemeSet};
+use mouthpiece_core::{
+    EngineConfig, EngineError, Fps, LipSync, Model, Viseme, VisemeEvent, VisemeSet,
+};
 use mouthpiece_io::audio::{stream_audio, stream_samples, AudioError, AudioInfo, TARGET_RATE};
 use mouthpiece_io::cues::CueTrack;
 
 /// How a clip is lip-synced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SyncOptions {
-    /// Output frame rate: one of [`mouthpiece_core::engine::SUPPORTED_FPS`].
-    pub fps: u32,
+    /// Output frame rate: one of [`mouthpiece_core::fps::SUPPORTED_FPS`] (`Fps::from(24)`,
+    /// `Fps::ntsc(30)` for 29.97).
+    pub fps: Fps,
     /// The mouth chart the cues are named in.
     pub set: VisemeSet,
     /// Lip-sync the decodable part of a truncated or damaged file instead of refusing it.
@@ -27,7 +30,7 @@ pub struct SyncOptions {
 impl Default for SyncOptions {
     fn default() -> Self {
         SyncOptions {
-            fps: 24,
+            fps: Fps::from(24),
             set: VisemeSet::Ch12,
             allow_incomplete: false,
             keep_audio: false,

@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use mouthpiece_align::{align, AlignConfig, Alignment, PhonePosteriors, Script};
 use mouthpiece_core::posteriors::posteriors;
-use mouthpiece_core::{Model, Viseme};
+use mouthpiece_core::{Fps, Model, Viseme};
 use mouthpiece_io::labels::{Interval, TextGrid, Tier, TierKind};
 
 /// Reads a script file: UTF-8 text (a byte-order mark is allowed).
@@ -35,14 +35,14 @@ pub fn align_samples(phone_model: &Model, script: &Script, samples: &[f32]) -> R
 /// Cue starts (a cue wherever the shape changes) from one viseme per frame.
 pub fn cue_starts(
     frames: &[Viseme],
-    fps: u32,
+    fps: Fps,
     shape: impl Fn(Viseme) -> &'static str,
 ) -> Vec<(f64, &'static str)> {
     let mut starts: Vec<(f64, &'static str)> = Vec::new();
     for (k, &v) in frames.iter().enumerate() {
         let s = shape(v);
         if starts.last().is_none_or(|&(_, prev)| prev != s) {
-            starts.push((k as f64 / fps as f64, s));
+            starts.push((fps.frame_start(k as u64), s));
         }
     }
     if starts.is_empty() {

@@ -52,12 +52,18 @@ fn every_usage_error_exits_2_and_every_input_failure_1() {
         (
             vec!["sync", clip, "--fps", "13"],
             2,
-            "accepted: 12, 24, 25, 30, 50, 60",
+            "accepted: 12, 23.976, 24, 25, 29.97, 30, 50, 59.94, 60",
         ),
         (
-            vec!["sync", clip, "--fps", "29.97"],
+            vec!["live", "--input", clip, "--fps", "29.97"],
             2,
-            "the NTSC rate 30000/1001",
+            "29.97 fps is an NTSC rate, which only `sync` writes; accepted here: 12, 24, 25, 30, \
+             50, 60",
+        ),
+        (
+            vec!["sync", clip, "--fps", "29.97", "--dialog", "script.txt"],
+            2,
+            "transcript mode animates whole frame rates only, not 29.97 fps: use --fps 30",
         ),
         (
             vec!["sync", clip, "--fps", "fast"],
@@ -167,9 +173,23 @@ fn help_states_the_exit_codes_and_every_command_has_examples() {
         );
         assert!(help.contains("Exit codes: 0 success"), "{command}");
     }
+}
+
+/// `live --help` names every image type `--mouths` loads (the server's own list).
+#[test]
+fn live_help_lists_every_mouth_image_type() {
     let out = mouthpiece(&["live", "--help"]);
     let help = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(help.contains("PNG, SVG, JPEG or WebP"), "{help}");
+    let words = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    let types: Vec<String> = mouthpiece_live::web::IMAGE_TYPES
+        .iter()
+        .map(|(ext, _)| format!(".{ext}"))
+        .collect();
+    assert!(
+        words.contains(&format!("as {} files", types.join(", "))),
+        "{help}"
+    );
+    assert!(words.contains(".png, .svg, .jpg, .jpeg, .webp"), "{help}");
 }
 
 #[test]
@@ -349,7 +369,9 @@ fn flags_without_effect_are_warned_about_before_any_work() {
 fn animation_frame_rates_are_accepted() {
     let tmp = tempfile::tempdir().unwrap();
     let model = seeded_model(tmp.path());
-    for fps in ["12", "24", "25", "30", "50", "60"] {
+    for fps in [
+        "12", "23.976", "24", "25", "29.97", "30", "50", "59.94", "60",
+    ] {
         let out = mouthpiece(&[
             "sync",
             s(&clip()),

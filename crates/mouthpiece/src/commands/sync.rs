@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mouthpiece_core::{EngineConfig, LipSync, Model, Viseme, VisemeSet};
+use mouthpiece_core::{EngineConfig, Fps, LipSync, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{stream_audio, stream_reader, AudioError, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
@@ -44,9 +44,10 @@ pub struct SyncArgs {
     /// Mouth chart of the output: ch12 (12 visemes), rhubarb (A–H, X) or toonboom (A–G, X).
     #[arg(long, default_value = "ch12")]
     set: VisemeSet,
-    /// Output frame rate (also the Moho DAT frame rate): 12, 24, 25, 30, 50 or 60.
+    /// Output frame rate (also the Moho DAT frame rate): 12, 23.976, 24, 25, 29.97, 30, 50,
+    /// 59.94 or 60; NTSC rates (also as 30000/1001) are exact.
     #[arg(long, default_value = "24", value_parser = parse_fps)]
-    fps: u32,
+    fps: Fps,
     /// Write Moho DAT shapes with Preston Blair names (rest, MBP, etc, …) instead of letters;
     /// needs -f dat and a letter chart (--set rhubarb or toonboom).
     #[arg(long)]
@@ -214,6 +215,14 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
             "--dat-preston-blair renames the letter shapes of a Rhubarb chart: add --set rhubarb \
              (or --set toonboom)",
         ));
+    }
+    if (args.dialog.is_some() || args.dialog_auto) && args.fps.as_whole().is_none() {
+        return Err(usage(format!(
+            "transcript mode animates whole frame rates only, not {} fps: use --fps {} (or \
+             drop --dialog)",
+            args.fps,
+            args.fps.as_f64().round()
+        )));
     }
     if args.phones.is_some() && args.dialog.is_none() && !args.dialog_auto {
         return Err(usage(
@@ -656,5 +665,7 @@ fn transcribe(
         write_phone_table(&grid, *format, &mut bytes)?;
         std::fs::write(path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
     }
-    Ok(alignment.visemes(frames, args.fps))
+    // check_flags refuses transcript mode at NTSC rates.
+    let fps = args.fps.as_whole().expect("a whole frame rate");
+    Ok(alignment.visemes(frames, fps))
 }

@@ -4,8 +4,8 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use mouthpiece_align::Script;
-use mouthpiece_core::engine::supported_fps_list;
-use mouthpiece_core::{EngineConfig, EngineError, LipSync, Model, Viseme, VisemeEvent};
+use mouthpiece_core::fps::supported_fps_list;
+use mouthpiece_core::{EngineConfig, EngineError, Fps, LipSync, Model, Viseme, VisemeEvent};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 
@@ -22,7 +22,7 @@ const MIN_REPORTED_SPAN: Duration = Duration::from_millis(1500);
 /// runs at that rate; otherwise at 24 fps, which is what the other formats get.
 fn engine(
     settings: &Settings,
-    dat_fps: u32,
+    dat_fps: Fps,
     model: &Model,
     log: &mut Logger,
 ) -> Result<LipSync, String> {
@@ -30,7 +30,7 @@ fn engine(
         fps,
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
-    if settings.format == CueFormat::Dat && dat_fps != 24 {
+    if settings.format == CueFormat::Dat && dat_fps != Fps::from(24) {
         match LipSync::new(model, config(dat_fps)) {
             Err(EngineError::Fps(fps)) => log.warn(format!(
                 "the engine animates at {} fps; the {fps} fps DAT frames are taken from a 24 \
@@ -40,7 +40,7 @@ fn engine(
             made => return made.map_err(|e| e.to_string()),
         }
     }
-    LipSync::new(model, config(24)).map_err(|e| e.to_string())
+    LipSync::new(model, config(Fps::from(24))).map_err(|e| e.to_string())
 }
 
 /// The phone model and the script of transcript mode (`--dialogFile`).
@@ -87,7 +87,17 @@ pub fn animate(
         }
     }
     engine.finish(&mut on_event);
-    if let Some((phone_model, script)) = dialog {
+    let dialog = match (dialog, fps.as_whole()) {
+        (Some(_), None) => {
+            log.warn(format!(
+                "transcript mode animates whole frame rates only: the {fps} fps animation is \
+                 made from the audio alone"
+            ));
+            None
+        }
+        (dialog, whole) => dialog.zip(whole),
+    };
+    if let Some(((phone_model, script), whole)) = dialog {
         let alignment =
             crate::transcript::align_samples(phone_model, script, &samples).map_err(|e| {
                 format!(
@@ -100,7 +110,7 @@ pub fn animate(
         for warning in crate::transcript::warnings(&alignment, dialog_file, &input) {
             log.warn(warning);
         }
-        frames = alignment.visemes(&frames, fps);
+        frames = alignment.visemes(&frames, whole);
     }
     report(log, 100, pace);
     let starts = if audio.silent {
