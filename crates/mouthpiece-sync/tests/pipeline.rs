@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mouthpiece_core::VisemeSet;
+use mouthpiece_core::{Fps, VisemeSet};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_sync::{
     builtin_model, first_bad_sample, load_model, sync_buffer, sync_file, SyncError, SyncOptions,
@@ -22,7 +22,7 @@ fn a_file_and_its_decoded_samples_give_the_same_track() {
     for set in VisemeSet::ALL {
         let options = SyncOptions {
             set,
-            fps: 30,
+            fps: Fps::from(30),
             ..Default::default()
         };
         let file = sync_file(&model, &clip, &options).unwrap();
@@ -89,7 +89,7 @@ fn silence_is_one_rest_cue_and_bad_buffers_are_errors() {
     let empty = sync_buffer(&model, &options, &[], 16_000, 1, "buf").unwrap_err();
     assert!(empty.to_string().contains("no audio samples"), "{empty}");
     let fps = SyncOptions {
-        fps: 23,
+        fps: Fps::from(23),
         ..Default::default()
     };
     let refused = sync_buffer(&model, &fps, &[0.0; 16], 16_000, 1, "buf").unwrap_err();
