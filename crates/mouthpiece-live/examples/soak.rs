@@ -245,7 +245,12 @@ impl Tally {
 
 fn run(c: &Config) -> Result<bool> {
     let model = Arc::new(load_model(c.model.as_deref())?);
-    let audio = mouthpiece_live::file_source::load(&c.input, &Default::default())?;
+    // A short clip, looped: loaded whole.
+    let audio = mouthpiece_io::load_audio(&c.input)?;
+    audio
+        .warnings
+        .iter()
+        .for_each(|w| eprintln!("warning: {w}"));
     if audio.samples.is_empty() {
         bail!("{} has no samples", c.input.display());
     }

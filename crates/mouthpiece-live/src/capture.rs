@@ -12,10 +12,10 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Context, Result};
 use cpal::traits::{DeviceTrait, HostTrait, StreamTrait};
 use cpal::{ErrorKind, FromSample, SampleFormat, SizedSample};
 
+use crate::error::{LiveError, Result};
 use crate::ring::{segment, InputStats, SampleWriter, Segment};
 use crate::status::Status;
 
@@ -43,6 +43,7 @@ pub enum CaptureError {
     /// `--device NAME` matches none of the input devices.
     #[error("no input device matches {wanted:?}; the input devices are: {}", list_or_none(.available))]
     UnknownDevice {
+        /// The name or id asked for.
         wanted: String,
         /// The names of the microphones (as `mouthpiece devices` lists them).
         available: Vec<String>,
@@ -50,7 +51,9 @@ pub enum CaptureError {
     /// `--device NAME` matches several devices.
     #[error("{} input devices match {wanted:?} ({}); give more of the name", .matches.len(), .matches.join(", "))]
     AmbiguousDevice {
+        /// The name or id asked for.
         wanted: String,
+        /// The devices whose names contain it.
         matches: Vec<String>,
     },
     /// No device to capture from: none at all, or the default one cannot deliver audio.
@@ -58,10 +61,21 @@ pub enum CaptureError {
         "no input device was found ({detail}); see `mouthpiece devices`, or play a file \
          with --input FILE"
     )]
-    NoInput { detail: String },
+    NoInput {
+        /// What is missing.
+        detail: String,
+    },
     /// The audio system cannot list its devices.
     #[error("cannot list audio input devices: {0}")]
     Host(String),
+    /// The device is there but cannot be opened or started now (it may come back).
+    #[error("{device}: {detail}")]
+    Unavailable {
+        /// The device's name.
+        device: String,
+        /// What failed, and why.
+        detail: String,
+    },
 }
 
 impl CaptureError {
@@ -128,12 +142,17 @@ fn is_microphone(id: Option<&str>, has_config: bool) -> bool {
 /// One input device, for `mouthpiece devices`.
 #[derive(Debug, Clone)]
 pub struct DeviceInfo {
+    /// The device's name, as `--device` takes it.
     pub name: String,
     /// The host's stable identifier (`alsa:hw:0,0`), also accepted by `--device`.
     pub id: Option<String>,
+    /// Its default sample rate in Hz.
     pub default_rate: Option<u32>,
+    /// Its default channel count.
     pub channels: Option<u16>,
+    /// Its default sample format (`f32`, `i16`, …).
     pub sample_format: Option<String>,
+    /// It is the host's default input.
     pub is_default: bool,
     /// A capture device a user would pick (see [`is_microphone`]); the others are ALSA
     /// plugins, outputs and devices that offer no input configuration.
@@ -267,10 +286,14 @@ fn buffer_size(supported: &cpal::SupportedStreamConfig, frames: Option<u32>) -> 
 fn open(opts: &CaptureOptions, segments: &Sender<Segment>, status: &Status) -> Result<OpenStream> {
     let stats = &status.input;
     let host = cpal::default_host();
-    let device = find_device(&host, opts.device.as_deref()).map_err(|e| anyhow!("{e}"))?;
+    let device = find_device(&host, opts.device.as_deref())?;
     let name = device.to_string();
+    let unavailable = |detail: String| CaptureError::Unavailable {
+        device: name.clone(),
+        detail,
+    };
     let supported = choose_config(&device, opts)
-        .map_err(|e| anyhow!("{name}: no usable input configuration: {e}"))?;
+        .map_err(|e| unavailable(format!("no usable input configuration: {e}")))?;
     let mut config = supported.config();
     config.buffer_size = buffer_size(&supported, opts.buffer_frames);
     let (writer, reader) = segment(
@@ -283,11 +306,13 @@ fn open(opts: &CaptureOptions, segments: &Sender<Segment>, status: &Status) -> R
     let lost = Arc::new(AtomicBool::new(false));
     let on_error = error_callback(lost.clone(), stats.clone());
     let stream = build(&device, config, supported.sample_format(), writer, on_error)
-        .map_err(|e| anyhow!("cannot open {name}: {e}"))?;
+        .map_err(|e| unavailable(format!("cannot open: {e}")))?;
     stream
         .play()
-        .map_err(|e| anyhow!("cannot start {name}: {e}"))?;
-    segments.send(reader).ok().context("the engine stopped")?;
+        .map_err(|e| unavailable(format!("cannot start: {e}")))?;
+    segments
+        .send(reader)
+        .map_err(|_| LiveError::Internal("the engine stopped".into()))?;
     status.notes.status(format!(
         "input: {name} ({} Hz, {} channel{}, {})",
         config.sample_rate,
@@ -379,12 +404,12 @@ pub fn supervise(
                             );
                         }
                     }
-                    Err(e) => report(&status, format!("{e:#}")),
+                    Err(e) => report(&status, e.to_string()),
                 }
                 wait(&stop, RETRY);
             }
         })
-        .context("cannot start the capture thread")
+        .map_err(LiveError::io("cannot start the capture thread"))
 }
 
 fn report(status: &Status, problem: String) {

@@ -24,9 +24,11 @@ pub struct LiveEvent {
     pub frame: u64,
     /// Frame start in seconds of session time (`frame / fps`).
     pub time: f64,
+    /// The viseme to show from this frame on.
     pub viseme: Viseme,
     /// The model's class probabilities for the frame, in viseme index order.
     pub probabilities: [f32; NUM_VISEMES],
+    /// When its audio arrived and was taken off the ring, for the latency figures.
     pub timing: Timing,
     /// Emitted when the input ended (end of file, Ctrl-C) by feeding silence through the
     /// lookahead: no audio was waited for, so its latency is not a live one and is neither sent
@@ -95,6 +97,17 @@ pub fn end_json(skipped: u64) -> String {
     serde_json::json!({"v": SCHEMA_VERSION, "type": "end", "skipped": skipped}).to_string()
 }
 
+/// A change of the input's state (`--json`): `problem` is what is wrong with it now (a lost
+/// device, retried), or `None` once it delivers audio again.
+pub fn input_json(problem: Option<&str>) -> String {
+    let mut message =
+        serde_json::json!({"v": SCHEMA_VERSION, "type": "input", "ok": problem.is_none()});
+    if let Some(p) = problem {
+        message["problem"] = p.into();
+    }
+    message.to_string()
+}
+
 /// `x` to the nearest 1/`scale`. JSON has no NaN or infinity (serde_json writes `null`, which a
 /// client reading numbers refuses), so a non-finite value is sent as 0; found by the
 /// `ws_message` fuzz target.
@@ -120,6 +133,20 @@ fn round_breakdown(b: LatencyBreakdown) -> LatencyBreakdown {
 mod tests {
     use super::*;
     use std::time::Duration;
+
+    #[test]
+    fn input_messages_say_whether_the_input_works_and_what_is_wrong() {
+        let lost: serde_json::Value = serde_json::from_str(&input_json(Some("lost"))).unwrap();
+        assert_eq!(
+            lost,
+            serde_json::json!({"v": 1, "type": "input", "ok": false, "problem": "lost"})
+        );
+        let back: serde_json::Value = serde_json::from_str(&input_json(None)).unwrap();
+        assert_eq!(
+            back,
+            serde_json::json!({"v": 1, "type": "input", "ok": true})
+        );
+    }
 
     #[test]
     fn a_flushed_event_is_marked_and_carries_no_latency() {

@@ -24,9 +24,13 @@ use crate::ring::Mark;
 /// One event's latency, in milliseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct LatencyBreakdown {
+    /// Sample arrival to out of the output, in milliseconds: the sum of the three parts.
     pub total: f64,
+    /// The model's lookahead (and the resampler's delay), in milliseconds.
     pub algorithmic: f64,
+    /// Waiting for the callback, the poll and the step, in milliseconds.
     pub buffering: f64,
+    /// Engine input to out of the output, in milliseconds.
     pub processing: f64,
 }
 
@@ -75,6 +79,7 @@ impl ArrivalClock {
         }
     }
 
+    /// Adds a mark (marks come in order).
     pub fn push(&mut self, mark: Mark) {
         if self.marks.len() == self.marks.capacity() {
             // Bounded: an event never looks back more than its latency, far less than this.
@@ -151,10 +156,12 @@ impl Default for LatencyRecord {
 }
 
 impl LatencyRecord {
+    /// An empty record.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Adds one breakdown (no allocation).
     pub fn record(&mut self, b: LatencyBreakdown) {
         self.count += 1;
         self.sum.total += b.total;
@@ -217,17 +224,20 @@ impl LatencyRecord {
 /// Summary statistics of a series of breakdowns.
 #[derive(Debug, Clone, Copy, Serialize, Default)]
 pub struct LatencySummary {
+    /// Breakdowns recorded.
     pub count: usize,
     /// Means of each part (exact).
     pub mean: LatencyBreakdown,
     /// Percentiles of the total, to a histogram bin's accuracy (see [`LatencyRecord`]).
     pub p50_total: f64,
+    /// The 95th percentile of the total, to a histogram bin's accuracy.
     pub p95_total: f64,
     /// The longest total (exact).
     pub max_total: f64,
 }
 
 impl LatencyStats {
+    /// Adds one breakdown (no allocation once created).
     pub fn record(&self, b: LatencyBreakdown) {
         let Ok(mut c) = self.inner.lock() else {
             return;

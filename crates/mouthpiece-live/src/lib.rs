@@ -18,6 +18,7 @@
 //! The library prints nothing: warnings and status changes go to the caller's [`Notes`].
 
 pub mod capture;
+mod error;
 pub mod event;
 pub mod file_source;
 pub mod latency;
@@ -32,6 +33,7 @@ pub mod status;
 pub mod view;
 pub mod web;
 
+pub use error::{LiveError, Result};
 pub use event::{LiveEvent, SCHEMA_VERSION};
 pub use file_source::Playback;
 pub use notes::{Note, Notes};

@@ -28,14 +28,17 @@ impl fmt::Display for Note {
 pub struct Notes(Arc<dyn Fn(Note) + Send + Sync>);
 
 impl Notes {
+    /// Notes delivered to `sink`.
     pub fn new(sink: impl Fn(Note) + Send + Sync + 'static) -> Self {
         Notes(Arc::new(sink))
     }
 
+    /// Reports a warning.
     pub fn warn(&self, text: impl Into<String>) {
         (self.0)(Note::Warning(text.into()));
     }
 
+    /// Reports a change of state (a device opened, a server listening).
     pub fn status(&self, text: impl Into<String>) {
         (self.0)(Note::Status(text.into()));
     }

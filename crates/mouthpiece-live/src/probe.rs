@@ -3,7 +3,7 @@
 
 use std::net::SocketAddr;
 
-use anyhow::{Context, Result};
+use crate::error::{LiveError, Result};
 use futures_util::StreamExt;
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::http::HeaderValue;
@@ -12,17 +12,26 @@ use tokio_tungstenite::tungstenite::Message;
 /// Reads until the `end` message; returns the number of viseme events received. `token`: the
 /// server's access token, if it has one.
 pub async fn run(addr: SocketAddr, token: Option<String>) -> Result<u64> {
-    let mut request = format!("ws://{addr}/ws").into_client_request()?;
+    let peer = |what: &str| {
+        let what = what.to_string();
+        move |e: &dyn std::fmt::Display| {
+            LiveError::Peer(format!("the benchmark client {what}: {e}"))
+        }
+    };
+    let mut request = format!("ws://{addr}/ws")
+        .into_client_request()
+        .map_err(|e| peer("has a bad address")(&e))?;
     if let Some(token) = token {
-        let bearer = HeaderValue::from_str(&format!("Bearer {token}"))?;
+        let bearer = HeaderValue::from_str(&format!("Bearer {token}"))
+            .map_err(|e| peer("cannot send the token")(&e))?;
         request.headers_mut().insert("authorization", bearer);
     }
     let (mut ws, _) = tokio_tungstenite::connect_async(request)
         .await
-        .context("the benchmark client cannot connect")?;
+        .map_err(|e| peer("cannot connect")(&e))?;
     let mut events = 0;
     while let Some(msg) = ws.next().await {
-        let Message::Text(text) = msg.context("the benchmark client lost the connection")? else {
+        let Message::Text(text) = msg.map_err(|e| peer("lost the connection")(&e))? else {
             continue;
         };
         if text.as_str().contains(r#""type":"viseme""#) {

@@ -15,7 +15,9 @@ use rtrb::{Consumer, Producer, RingBuffer};
 /// When the frames up to (not including) `end` had arrived.
 #[derive(Debug, Clone, Copy)]
 pub struct Mark {
+    /// Frames written before this mark.
     pub end: u64,
+    /// When they arrived (as far as the callback can tell).
     pub at: Instant,
 }
 
@@ -31,6 +33,7 @@ pub struct InputStats {
 }
 
 impl InputStats {
+    /// Frames lost: dropped on a full ring plus the backend's own xruns.
     pub fn overruns(&self) -> u64 {
         self.overrun_frames.load(Ordering::Relaxed) + self.device_xruns.load(Ordering::Relaxed)
     }
@@ -49,7 +52,9 @@ pub struct SampleWriter {
 pub struct Segment {
     samples: Consumer<f32>,
     marks: Consumer<Mark>,
+    /// Frames per second of this segment.
     pub rate: u32,
+    /// Channels per frame (interleaved in the ring).
     pub channels: usize,
     /// A human-readable name of the source, for messages.
     pub name: String,

@@ -11,9 +11,9 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
 use mouthpiece_core::{EngineConfig, LipSync, Model, VisemeEvent};
 
+use crate::error::{LiveError, Result};
 use crate::event::{Hub, LiveEvent, HUB_CAPACITY};
 use crate::latency::{ArrivalClock, Timing};
 use crate::ring::Segment;
@@ -25,7 +25,9 @@ const POLL: Duration = Duration::from_millis(1);
 
 /// Engine thread settings.
 pub struct EngineOptions {
+    /// The model to run.
     pub model: Arc<Model>,
+    /// Output frames per second.
     pub fps: u32,
     /// Offline playback: wait for slow outputs instead of letting them skip events.
     pub lossless: bool,
@@ -34,9 +36,13 @@ pub struct EngineOptions {
 /// What the engine did, for the final report.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct EngineSummary {
+    /// Events published.
     pub events: u64,
+    /// Seconds of audio taken in.
     pub input_seconds: f64,
+    /// Time spent in the engine.
     pub processing: Duration,
+    /// The model's algorithmic latency in milliseconds (with the resampler's at the input's rate).
     pub algorithmic_ms: f64,
 }
 
@@ -51,7 +57,7 @@ pub fn spawn(
     std::thread::Builder::new()
         .name("mouthpiece-engine".into())
         .spawn(move || run(opts, segments, hub, status))
-        .context("cannot start the engine thread")
+        .map_err(LiveError::io("cannot start the engine thread"))
 }
 
 fn run(
@@ -104,8 +110,10 @@ impl Publisher {
             fps: self.fps,
             input_rate: seg.rate,
         };
-        let mut engine = LipSync::new(model, config)
-            .with_context(|| format!("cannot run the engine on {}", seg.name))?;
+        let mut engine = LipSync::new(model, config).map_err(|source| LiveError::Engine {
+            input: seg.name.clone(),
+            source,
+        })?;
         let mut clock = SegmentClock {
             arrivals: ArrivalClock::new(seg.rate),
             rate: seg.rate,

@@ -7,15 +7,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, bail, Context, Result};
 use mouthpiece_core::engine::SUPPORTED_FPS;
 use mouthpiece_core::Model;
 use tokio::runtime::Runtime;
 use tokio::sync::broadcast;
 
 use crate::capture::{self, CaptureOptions};
+use crate::error::{LiveError, Result};
 use crate::event::{Hub, HUB_CAPACITY};
-use crate::file_source::{self, Playback};
+use crate::file_source::{self, FileSource, Playback};
 use crate::latency::LatencySummary;
 use crate::notes::Notes;
 use crate::outputs::json::JsonSink;
@@ -34,22 +34,33 @@ pub enum Input {
     /// A capture device.
     Device(CaptureOptions),
     /// A file played through the same path.
-    File { path: PathBuf, playback: Playback },
+    File {
+        /// The file.
+        path: PathBuf,
+        /// How it is played.
+        playback: Playback,
+    },
 }
 
 /// Everything `mouthpiece live` can be asked to do.
 pub struct LiveOptions {
+    /// Where the audio comes from.
     pub input: Input,
+    /// Output frames per second.
     pub fps: u32,
     /// Show the status line on stderr.
     pub status_line: bool,
     /// `--json`: where the JSON lines go.
     pub json: Option<JsonSink>,
+    /// `--serve`: the OBS page and WebSocket.
     pub serve: Option<ServeOptions>,
     /// Start the input only once a WebSocket client is connected.
     pub wait_for_client: bool,
+    /// `--vts`: drive VTube Studio.
     pub vts: Option<VtsOptions>,
+    /// `--osc`: where OSC goes.
     pub osc: Vec<OscTarget>,
+    /// OSC address names.
     pub osc_addresses: OscAddresses,
     /// Measure latency at the WebSocket with a built-in client (starting a server if needed).
     pub bench: bool,
@@ -57,6 +68,7 @@ pub struct LiveOptions {
     pub on_ready: Option<Box<dyn FnOnce(Option<SocketAddr>) + Send>>,
     /// Set to stop the session (Ctrl-C sets it too when `handle_ctrl_c`).
     pub stop: Arc<AtomicBool>,
+    /// Stop on Ctrl-C (a second one exits at once).
     pub handle_ctrl_c: bool,
     /// Where warnings and changes of state go (dropped by default).
     pub notes: Notes,
@@ -87,9 +99,13 @@ impl LiveOptions {
 /// What happened, for the summary printed at the end.
 #[derive(Debug, Clone)]
 pub struct LiveReport {
+    /// What the engine did.
     pub engine: EngineSummary,
+    /// Wall-clock duration of the session.
     pub wall: Duration,
+    /// Frames dropped because the engine fell behind.
     pub overrun_frames: u64,
+    /// The backend's own overruns.
     pub device_xruns: u64,
     /// Latency where events left the WebSocket (with a server and clients).
     pub ws: Option<LatencySummary>,
@@ -136,13 +152,12 @@ impl fmt::Display for LiveReport {
 /// Runs a session to its end: the end of the file, or `stop` (Ctrl-C) for a device.
 pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
     check(&opts)?;
-    if let Input::Device(capture) = &opts.input {
-        capture::check_device(capture)?;
+    match &opts.input {
+        Input::Device(capture) => {
+            capture::check_device(capture)?;
+        }
+        Input::File { path, .. } => file_source::check(path)?,
     }
-    let audio = match &opts.input {
-        Input::File { path, .. } => Some(file_source::load(path, &opts.notes)?),
-        Input::Device(_) => None,
-    };
     let rt = runtime()?;
     let stats = Arc::new(InputStats::default());
     let status = Arc::new(Status::with_notes(stats.clone(), opts.notes.clone()));
@@ -152,7 +167,7 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
         algorithmic_ms: model.latency_ms(),
     };
     let server = start_server(&rt, &opts, info, &hub, &status)?;
-    let outputs = start_outputs(&rt, &mut opts, &hub, server.as_ref())?;
+    let outputs = start_outputs(&rt, &mut opts, &hub, server.as_ref(), &status)?;
     if let Some(ready) = opts.on_ready.take() {
         ready(server.as_ref().map(|s| s.addr));
     }
@@ -175,7 +190,7 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
         .then(|| terminal::spawn(status.clone(), term_stop.clone()))
         .transpose()?;
     let started = Instant::now();
-    let engine = run_engine(model, &opts, audio, hub, &status)?;
+    let engine = run_engine(model, &opts, hub, &status)?;
     let wall = started.elapsed();
     let probe_events = finish_outputs(&rt, server, outputs, &opts.notes);
     term_stop.store(true, Ordering::Relaxed);
@@ -194,19 +209,20 @@ pub fn run(model: Arc<Model>, mut opts: LiveOptions) -> Result<LiveReport> {
 }
 
 fn check(opts: &LiveOptions) -> Result<()> {
+    let usage = |message: String| Err(LiveError::Usage(message));
     if !SUPPORTED_FPS.contains(&opts.fps) {
-        bail!(
+        return usage(format!(
             "unsupported frame rate {} fps (supported: {})",
             opts.fps,
             mouthpiece_core::engine::supported_fps_list()
-        );
+        ));
     }
     let fast = matches!(&opts.input, Input::File { playback, .. } if !playback.realtime);
     if opts.bench && fast {
-        bail!("--bench measures latency in real time; drop --fast");
+        return usage("--bench measures latency in real time; drop --fast".into());
     }
     if opts.wait_for_client && opts.serve.is_none() {
-        bail!("--wait-client needs --serve");
+        return usage("--wait-client needs --serve".into());
     }
     Ok(())
 }
@@ -217,7 +233,7 @@ fn runtime() -> Result<Runtime> {
         .thread_name("mouthpiece-io")
         .enable_all()
         .build()
-        .context("cannot start the async runtime")
+        .map_err(LiveError::io("cannot start the async runtime"))
 }
 
 fn start_server(
@@ -256,11 +272,19 @@ fn start_outputs(
     opts: &mut LiveOptions,
     hub: &Hub,
     server: Option<&Server>,
+    status: &Status,
 ) -> Result<Outputs> {
     let json = opts
         .json
         .take()
-        .map(|sink| json::spawn(hub.subscribe(), sink, opts.notes.clone()))
+        .map(|sink| {
+            json::spawn(
+                hub.subscribe(),
+                status.watch_note(),
+                sink,
+                opts.notes.clone(),
+            )
+        })
         .transpose()?;
     let mut tasks = vec![];
     if let Some(v) = opts.vts.clone() {
@@ -309,7 +333,6 @@ async fn wait_for_clients(server: &Server, n: usize, stop: &AtomicBool) {
 fn run_engine(
     model: Arc<Model>,
     opts: &LiveOptions,
-    audio: Option<mouthpiece_io::Audio>,
     hub: Hub,
     status: &Arc<Status>,
 ) -> Result<EngineSummary> {
@@ -322,20 +345,44 @@ fn run_engine(
     };
     let engine = runner::spawn(engine_opts, incoming, hub, status.clone())?;
     let stop = opts.stop.clone();
-    let source = match (&opts.input, audio) {
-        (Input::File { path, playback }, Some(audio)) => {
-            let name = path.display().to_string();
-            file_source::spawn(audio, name, *playback, segments, status.input.clone(), stop)?
-        }
-        (Input::Device(c), _) => capture::supervise(c.clone(), segments, status.clone(), stop)?,
-        (Input::File { .. }, None) => bail!("internal error: the file was not loaded"),
+    let source = match &opts.input {
+        Input::File { path, playback } => file_source::spawn(FileSource {
+            path: path.clone(),
+            playback: *playback,
+            segments,
+            stats: status.input.clone(),
+            stop,
+            notes: opts.notes.clone(),
+        })?,
+        Input::Device(c) => capture::supervise(c.clone(), segments, status.clone(), stop)?,
     };
     let summary = engine
         .join()
-        .map_err(|_| anyhow!("the engine thread panicked"))?;
-    opts.stop.store(true, Ordering::Relaxed);
-    let _ = source.join();
+        .map_err(|_| LiveError::Internal("the engine thread panicked".into()))?;
+    // A file stopped early may still be decoding (without playing) to its end: let it.
+    if !opts.stop.swap(true, Ordering::Relaxed) || matches!(opts.input, Input::Device(_)) {
+        let _ = source.join();
+    }
     summary
+}
+
+/// How long the end of a session waits for `--json`'s reader to take the last lines.
+const JSON_DRAIN: Duration = Duration::from_secs(5);
+
+/// Waits for the JSON writer to write the end of the stream, but not for a reader that stopped
+/// reading: the writer is then left blocked on its pipe, and the session ends anyway.
+fn join_json(writer: std::thread::JoinHandle<u64>, notes: &Notes) {
+    let until = Instant::now() + JSON_DRAIN;
+    while !writer.is_finished() && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    match writer.is_finished() {
+        true => drop(writer.join()),
+        false => notes.warn(format!(
+            "--json: its reader stopped reading; the last events were not written (waited {} s)",
+            JSON_DRAIN.as_secs()
+        )),
+    }
 }
 
 /// Lets every output see the end of the stream, then stops them. Returns the probe's count.
@@ -349,12 +396,12 @@ fn finish_outputs(
         rt.block_on(s.finish(Duration::from_secs(30)));
     }
     if let Some(j) = outputs.json {
-        let _ = j.join();
+        join_json(j, notes);
     }
     rt.block_on(async {
         for task in outputs.tasks {
             match tokio::time::timeout(Duration::from_secs(5), task).await {
-                Ok(Ok(Err(e))) => notes.warn(format!("an output failed: {e:#}")),
+                Ok(Ok(Err(e))) => notes.warn(format!("an output failed: {e}")),
                 Ok(_) => {}
                 Err(_) => {}
             }

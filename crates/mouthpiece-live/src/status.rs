@@ -5,6 +5,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use mouthpiece_core::Viseme;
+use tokio::sync::watch;
 
 use crate::latency::LatencyStats;
 use crate::notes::Notes;
@@ -44,13 +45,16 @@ pub const SILENCE_WARN_AFTER: Duration = Duration::from_secs(2);
 struct Snapshot {
     viseme: Option<Viseme>,
     level: Level,
-    note: Option<String>,
 }
 
 /// The live session's state, readable at any time.
 #[derive(Default)]
 pub struct Status {
     snapshot: Mutex<Snapshot>,
+    /// What is wrong with the input now (a lost device, retrying…), watched by the outputs that
+    /// report it (`--json`).
+    input_problem: watch::Sender<Option<String>>,
+    /// The input's counters.
     pub input: Arc<InputStats>,
     /// Latency as measured where events leave the WebSocket.
     pub ws_latency: LatencyStats,
@@ -68,6 +72,7 @@ impl Status {
         Status::with_notes(input, Notes::default())
     }
 
+    /// A status whose notes go to `notes`.
     pub fn with_notes(input: Arc<InputStats>, notes: Notes) -> Self {
         Status {
             input,
@@ -76,12 +81,14 @@ impl Status {
         }
     }
 
+    /// The viseme shown now.
     pub fn set_viseme(&self, v: Viseme) {
         if let Ok(mut s) = self.snapshot.lock() {
             s.viseme = Some(v);
         }
     }
 
+    /// The input level just measured.
     pub fn set_level(&self, level: Level) {
         if let Ok(mut s) = self.snapshot.lock() {
             s.level = level;
@@ -90,23 +97,34 @@ impl Status {
 
     /// A message about the input (device lost, retrying…); `None` clears it.
     pub fn set_note(&self, note: Option<String>) {
-        if let Ok(mut s) = self.snapshot.lock() {
-            s.note = note;
-        }
+        self.input_problem.send_if_modified(|current| {
+            let changed = *current != note;
+            *current = note;
+            changed
+        });
     }
 
+    /// Follows [`Status::note`] as it changes.
+    pub fn watch_note(&self) -> watch::Receiver<Option<String>> {
+        self.input_problem.subscribe()
+    }
+
+    /// The viseme shown now, if any yet.
     pub fn viseme(&self) -> Option<Viseme> {
         self.snapshot.lock().ok().and_then(|s| s.viseme)
     }
 
+    /// The latest input level.
     pub fn level(&self) -> Level {
         self.snapshot.lock().map(|s| s.level).unwrap_or_default()
     }
 
+    /// The warning shown on the status line, if any (a lost device).
     pub fn note(&self) -> Option<String> {
-        self.snapshot.lock().ok().and_then(|s| s.note.clone())
+        self.input_problem.borrow().clone()
     }
 
+    /// WebSocket clients connected now.
     pub fn client_count(&self) -> usize {
         self.clients.load(Ordering::Relaxed)
     }

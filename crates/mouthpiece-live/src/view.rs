@@ -6,7 +6,7 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{LiveError, Result};
 
 use crate::notes::Notes;
 use axum::extract::State;
@@ -23,11 +23,15 @@ use crate::web::{self, HasMouths, MouthImages};
 /// What to show.
 #[derive(Debug, Clone)]
 pub struct ViewOptions {
+    /// The audio file the cue files are for.
     pub audio: PathBuf,
+    /// The cue files to compare, one character each.
     pub cues: Vec<PathBuf>,
+    /// Where to serve the page.
     pub addr: SocketAddr,
     /// The chart of letter-named cue files (Rhubarb's unless told; Toon Boom's letters overlap).
     pub set: Option<VisemeSet>,
+    /// A folder of the user's mouth images.
     pub mouths: Option<PathBuf>,
     /// Where warnings about the mouth images go.
     pub notes: Notes,
@@ -51,8 +55,10 @@ impl HasMouths for ViewState {
 pub fn prepare(opts: &ViewOptions) -> Result<ViewState> {
     // The decoder's errors name the file.
     let decoded = mouthpiece_io::load_audio(&opts.audio)?;
-    let audio = std::fs::read(&opts.audio)
-        .with_context(|| format!("cannot read {}", opts.audio.display()))?;
+    let audio = std::fs::read(&opts.audio).map_err(LiveError::io(format!(
+        "cannot read {}",
+        opts.audio.display()
+    )))?;
     let mut tracks = vec![];
     for path in &opts.cues {
         tracks.push(track_json(path, opts.set)?);
@@ -110,12 +116,12 @@ fn track_json(path: &Path, set: Option<VisemeSet>) -> Result<Value> {
     let mut cues = vec![];
     for cue in &track.cues {
         let Some(viseme) = set.representative(&cue.shape) else {
-            bail!(
+            return Err(LiveError::BadFile(format!(
                 "{}: shape {:?} at {:.2} s is not a {set} shape (pass --set to choose the chart)",
                 path.display(),
                 cue.shape,
                 cue.start
-            );
+            )));
         };
         cues.push(json!({
             "start": cue.start,
@@ -217,12 +223,15 @@ pub async fn serve(
 ) -> Result<()> {
     let listener = tokio::net::TcpListener::bind(opts.addr)
         .await
-        .with_context(|| format!("cannot listen on {}", opts.addr))?;
-    ready(listener.local_addr()?);
+        .map_err(LiveError::io(format!("cannot listen on {}", opts.addr)))?;
+    let addr = listener
+        .local_addr()
+        .map_err(LiveError::io("cannot read the listening address"))?;
+    ready(addr);
     axum::serve(listener, router(Arc::new(state)))
         .with_graceful_shutdown(stop)
         .await
-        .context("the view server failed")
+        .map_err(LiveError::io("the view server failed"))
 }
 
 /// `mouthpiece view`: prepares, prints the address and serves until Ctrl-C.
@@ -232,7 +241,7 @@ pub fn run(opts: &ViewOptions) -> Result<()> {
         .worker_threads(2)
         .enable_all()
         .build()
-        .context("cannot start the async runtime")?;
+        .map_err(LiveError::io("cannot start the async runtime"))?;
     rt.block_on(serve(
         opts,
         state,

@@ -3,14 +3,16 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use crate::error::{LiveError, Result};
 use axum::extract::{Path as UrlPath, State};
 use axum::http::{header, StatusCode};
 use axum::response::{Html, IntoResponse, Response};
 use mouthpiece_core::Viseme;
 use serde_json::Value;
 
+/// The OBS page.
 pub const LIVE_HTML: &str = include_str!("../web/live.html");
+/// The `view` comparison page.
 pub const VIEW_HTML: &str = include_str!("../web/view.html");
 
 /// Static assets by file name.
@@ -40,10 +42,12 @@ pub async fn asset(UrlPath(name): UrlPath<String>) -> Response {
     }
 }
 
+/// `GET /`: the OBS page.
 pub async fn live_page() -> Html<&'static str> {
     Html(LIVE_HTML)
 }
 
+/// `GET /`: the view page.
 pub async fn view_page() -> Html<&'static str> {
     Html(VIEW_HTML)
 }
@@ -90,10 +94,10 @@ impl MouthImages {
             .or_else(|| files.values().next())
             .cloned()
         else {
-            bail!(
+            return Err(LiveError::BadFile(format!(
                 "{} has no mouth images (expected files such as Neutral.png, Ah.png, …, W-Oo.png)",
                 dir.display()
-            );
+            )));
         };
         let mut warnings = vec![];
         for key in keys {
@@ -113,6 +117,7 @@ impl MouthImages {
         Ok((MouthImages { files }, warnings))
     }
 
+    /// No images at all.
     pub fn is_empty(&self) -> bool {
         self.files.is_empty()
     }
@@ -136,8 +141,10 @@ impl MouthImages {
 
 /// Normalised file stem → path, for the supported image types in `dir`.
 fn images_in(dir: &Path) -> Result<BTreeMap<String, PathBuf>> {
-    let entries = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read the mouth image folder {}", dir.display()))?;
+    let entries = std::fs::read_dir(dir).map_err(LiveError::io(format!(
+        "cannot read the mouth image folder {}",
+        dir.display()
+    )))?;
     let mut found = BTreeMap::new();
     for entry in entries.flatten() {
         let path = entry.path();
@@ -165,6 +172,7 @@ fn mime_of(path: &Path) -> &'static str {
 
 /// State that can serve mouth images.
 pub trait HasMouths {
+    /// The mouth images to serve.
     fn mouths(&self) -> &MouthImages;
 }
 

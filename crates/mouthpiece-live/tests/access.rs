@@ -46,7 +46,7 @@ impl Drop for Running {
 fn try_start(
     opts: &ServeOptions,
 ) -> (
-    anyhow::Result<Server>,
+    mouthpiece_live::Result<Server>,
     Runtime,
     broadcast::Sender<Arc<LiveEvent>>,
 ) {

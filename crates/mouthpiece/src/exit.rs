@@ -7,6 +7,7 @@ use std::fmt;
 use std::process::ExitCode;
 
 use mouthpiece_live::capture::CaptureError;
+use mouthpiece_live::LiveError;
 
 /// Exit status of a run in which some input failed.
 pub const FAILURE: u8 = 1;
@@ -45,11 +46,13 @@ pub fn usage(message: impl Into<String>) -> anyhow::Error {
     UsageError(message.into()).into()
 }
 
-/// The exit code an error ends the run with. Besides [`UsageError`], a `--device` that names
-/// no device is a usage error.
+/// The exit code an error ends the run with. Besides [`UsageError`], live's refused settings
+/// (a `--device` that names no device, options that cannot go together) are usage errors.
 pub fn code_of(err: &anyhow::Error) -> ExitCode {
     let usage = |e: &(dyn std::error::Error + 'static)| {
         e.is::<UsageError>()
+            || e.downcast_ref::<LiveError>()
+                .is_some_and(LiveError::is_usage)
             || e.downcast_ref::<CaptureError>()
                 .is_some_and(CaptureError::is_usage)
     };

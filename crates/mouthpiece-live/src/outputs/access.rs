@@ -14,7 +14,7 @@ use std::fmt;
 use std::net::{IpAddr, SocketAddr};
 use std::str::FromStr;
 
-use anyhow::{bail, Result};
+use crate::error::{LiveError, Result};
 
 /// Shortest and longest accepted token.
 pub const TOKEN_LEN: std::ops::RangeInclusive<usize> = 8..=256;
@@ -126,11 +126,11 @@ fn is_ip_literal(host: &str) -> bool {
 /// Refuses to serve beyond loopback without a token: anyone on the network could watch.
 pub fn check_bind(addr: SocketAddr, token: Option<&str>) -> Result<()> {
     if token.is_none() && !addr.ip().is_loopback() {
-        bail!(
+        return Err(LiveError::Usage(format!(
             "refusing to serve on {addr} without an access token: anyone who can reach it could \
              watch the stream. Pass --token TOKEN (or set MOUTHPIECE_TOKEN; e.g. a token from \
              `openssl rand -hex 16`) and give clients ?token=TOKEN, or serve on 127.0.0.1"
-        );
+        )));
     }
     Ok(())
 }
@@ -138,12 +138,12 @@ pub fn check_bind(addr: SocketAddr, token: Option<&str>) -> Result<()> {
 /// A token must survive a URL and a header unescaped and not be guessable in a few tries.
 pub fn check_token(token: &str) -> Result<()> {
     if !TOKEN_LEN.contains(&token.len()) || !token.bytes().all(|b| b.is_ascii_graphic()) {
-        bail!(
+        return Err(LiveError::Usage(format!(
             "the access token must be {} to {} printable ASCII characters without spaces \
              (e.g. from `openssl rand -hex 16`)",
             TOKEN_LEN.start(),
             TOKEN_LEN.end()
-        );
+        )));
     }
     Ok(())
 }
@@ -151,15 +151,20 @@ pub fn check_token(token: &str) -> Result<()> {
 /// The request headers and query that decide access (raw, as received).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RequestParts<'a> {
+    /// The `Host` header.
     pub host: Option<&'a [u8]>,
+    /// The `Origin` header.
     pub origin: Option<&'a [u8]>,
+    /// The `Authorization` header.
     pub authorization: Option<&'a [u8]>,
+    /// The query string (for `token=`).
     pub query: Option<&'a str>,
 }
 
 /// Why a request is refused, or that it is not.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
+    /// The request may go on.
     Allowed,
     /// 403: a `Host` that could be a rebound DNS name (only checked without a token).
     UnknownHost,
@@ -193,6 +198,7 @@ impl Access {
         Access { token, allowed }
     }
 
+    /// The access token, if the server has one.
     pub fn token(&self) -> Option<&str> {
         self.token.as_deref()
     }

@@ -13,7 +13,7 @@ use std::net::SocketAddr;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{LiveError, Result};
 use rosc::{OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use tokio::net::UdpSocket;
 use tokio::sync::broadcast::error::RecvError;
@@ -26,8 +26,11 @@ use crate::notes::Notes;
 /// Which messages a target gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OscFormat {
+    /// Our own messages (`/mouthpiece/...`).
     Mouthpiece,
+    /// VMC blend shapes (VSeeFace and other VMC receivers).
     Vmc,
+    /// VRChat avatar parameters.
     Vrchat,
 }
 
@@ -45,24 +48,30 @@ impl OscFormat {
 /// One destination, written `[FORMAT=]HOST:PORT`, or just `FORMAT` for its usual port.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OscTarget {
+    /// The dialect sent.
     pub format: OscFormat,
+    /// Where to.
     pub addr: SocketAddr,
 }
 
 impl FromStr for OscFormat {
-    type Err = anyhow::Error;
+    type Err = LiveError;
     fn from_str(s: &str) -> Result<Self> {
         Ok(match s.to_ascii_lowercase().as_str() {
             "mouthpiece" => OscFormat::Mouthpiece,
             "vmc" => OscFormat::Vmc,
             "vrchat" => OscFormat::Vrchat,
-            _ => bail!("unknown OSC format {s:?} (expected mouthpiece, vmc or vrchat)"),
+            _ => {
+                return Err(LiveError::Usage(format!(
+                    "unknown OSC format {s:?} (expected mouthpiece, vmc or vrchat)"
+                )))
+            }
         })
     }
 }
 
 impl FromStr for OscTarget {
-    type Err = anyhow::Error;
+    type Err = LiveError;
     fn from_str(s: &str) -> Result<Self> {
         let (format, addr) = match s.split_once('=') {
             Some((f, a)) => (f.parse()?, a.to_string()),
@@ -78,10 +87,11 @@ impl FromStr for OscTarget {
 
 fn resolve(addr: &str) -> Result<SocketAddr> {
     use std::net::ToSocketAddrs;
+    let usage = |detail: String| LiveError::Usage(format!("OSC address {addr:?} {detail}"));
     addr.to_socket_addrs()
-        .with_context(|| format!("bad OSC address {addr:?} (expected HOST:PORT)"))?
+        .map_err(|e| usage(format!("is not HOST:PORT ({e})")))?
         .next()
-        .ok_or_else(|| anyhow!("OSC address {addr:?} resolves to nothing"))
+        .ok_or_else(|| usage("resolves to nothing".into()))
 }
 
 impl fmt::Display for OscTarget {
@@ -182,7 +192,7 @@ pub async fn run(
 ) -> Result<()> {
     let socket = UdpSocket::bind("0.0.0.0:0")
         .await
-        .context("cannot open a UDP socket for OSC")?;
+        .map_err(LiveError::io("cannot open a UDP socket for OSC"))?;
     let mut warned = false;
     loop {
         let ev = match events.recv().await {

@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use crate::error::{LiveError, Result};
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Request, State};
 use axum::http::{header, StatusCode};
@@ -57,6 +57,7 @@ const DEFAULT_PORT: u16 = 7890;
 /// Server settings.
 #[derive(Debug, Clone)]
 pub struct ServeOptions {
+    /// Where to listen.
     pub addr: SocketAddr,
     /// A folder of the user's mouth images.
     pub mouths: Option<PathBuf>,
@@ -88,7 +89,9 @@ impl ServeOptions {
         }
         access::check_bind(self.addr, self.token.as_deref())?;
         if self.debug_reports.is_some() && self.token.is_none() {
-            anyhow::bail!("debug reports let clients write files: they need an access token");
+            return Err(LiveError::Usage(
+                "debug reports let clients write files: they need an access token".into(),
+            ));
         }
         Ok(())
     }
@@ -121,6 +124,7 @@ impl HasMouths for AppState {
 
 /// A running server.
 pub struct Server {
+    /// The address it listens on (the port chosen when 0 was asked).
     pub addr: SocketAddr,
     state: Arc<AppState>,
     shutdown: oneshot::Sender<()>,
@@ -129,7 +133,9 @@ pub struct Server {
 
 /// What the stream is, for the page's `/api/config` and the `hello` message.
 pub struct StreamInfo {
+    /// Output frames per second.
     pub fps: u32,
+    /// The model's algorithmic latency in milliseconds, for the `hello` message.
     pub algorithmic_ms: f64,
 }
 
@@ -153,8 +159,10 @@ pub async fn start(
     let config = page_config(&info, &mouths, opts);
     let listener = tokio::net::TcpListener::bind(opts.addr)
         .await
-        .with_context(|| format!("cannot listen on {}", opts.addr))?;
-    let addr = listener.local_addr()?;
+        .map_err(LiveError::io(format!("cannot listen on {}", opts.addr)))?;
+    let addr = listener
+        .local_addr()
+        .map_err(LiveError::io("cannot read the listening address"))?;
     let state = Arc::new(AppState {
         hub,
         hello: hello_json(info.fps, info.algorithmic_ms),

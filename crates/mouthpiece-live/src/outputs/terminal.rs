@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use crate::error::{LiveError, Result};
 
 use crate::latency::LatencyBreakdown;
 use crate::status::{Level, Status, SILENCE_WARN_AFTER};
@@ -36,7 +36,7 @@ pub fn spawn(status: Arc<Status>, stop: Arc<AtomicBool>) -> Result<JoinHandle<()
                 eprint!("\r\x1b[2K");
             }
         })
-        .context("cannot start the status thread")
+        .map_err(LiveError::io("cannot start the status thread"))
 }
 
 fn draw(status: &Status, tty: bool) {

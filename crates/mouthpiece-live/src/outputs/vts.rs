@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{LiveError, Result};
 use futures_util::{SinkExt, StreamExt};
 use mouthpiece_core::Viseme;
 use serde_json::{json, Value};
@@ -25,8 +25,11 @@ use crate::event::LiveEvent;
 use crate::mouth;
 use crate::notes::Notes;
 
+/// VTube Studio's default API address.
 pub const DEFAULT_URL: &str = "ws://localhost:8001";
+/// The plugin name VTube Studio shows when asking for access.
 pub const PLUGIN_NAME: &str = "Mouthpiece";
+/// The developer name VTube Studio shows when asking for access.
 pub const PLUGIN_DEVELOPER: &str = "Mouthpiece contributors";
 /// Values are re-sent at least this often (VTube Studio's limit is one second).
 pub const KEEPALIVE: Duration = Duration::from_millis(400);
@@ -40,7 +43,9 @@ const MAX_RETRY: Duration = Duration::from_secs(10);
 /// How to reach VTube Studio and where the token lives.
 #[derive(Debug, Clone)]
 pub struct VtsOptions {
+    /// VTube Studio's API WebSocket URL.
     pub url: String,
+    /// Where the authentication token is kept between sessions.
     pub token_file: PathBuf,
     /// Sent as `faceFound`: true makes VTube Studio treat the face as tracked while we send.
     pub face_found: bool,
@@ -107,7 +112,7 @@ pub async fn run(
         let started = Instant::now();
         match session(&opts, &mut events, &mut current, &notes).await {
             Ok(()) => return Ok(()),
-            Err(e) => notes.warn(format!("VTube Studio ({}): {e:#}; retrying", opts.url)),
+            Err(e) => notes.warn(format!("VTube Studio ({}): {e}; retrying", opts.url)),
         }
         if started.elapsed() > Duration::from_secs(30) {
             delay = Duration::from_secs(1);
@@ -158,7 +163,7 @@ impl Conn {
         self.ws
             .send(Message::text(msg.to_string()))
             .await
-            .context("cannot send to VTube Studio")?;
+            .map_err(|e| peer(format!("cannot send to VTube Studio: {e}")))?;
         Ok(id)
     }
 
@@ -169,7 +174,7 @@ impl Conn {
         loop {
             let msg = tokio::time::timeout_at(deadline, self.ws.next())
                 .await
-                .map_err(|_| anyhow!("no answer to {kind} within {} s", wait.as_secs()))?;
+                .map_err(|_| peer(format!("no answer to {kind} within {} s", wait.as_secs())))?;
             let reply = parse(msg)?;
             let Some(reply) = reply else { continue };
             if reply["requestID"].as_str() != Some(id.as_str()) {
@@ -180,14 +185,19 @@ impl Conn {
     }
 }
 
+fn peer(message: String) -> LiveError {
+    LiveError::Peer(message)
+}
+
 /// A text message as JSON; `None` for control frames and non-JSON text.
 fn parse(
     msg: Option<Result<Message, tokio_tungstenite::tungstenite::Error>>,
 ) -> Result<Option<Value>> {
     match msg {
-        None => bail!("VTube Studio closed the connection"),
-        Some(Err(e)) => Err(anyhow!("connection to VTube Studio failed: {e}")),
-        Some(Ok(Message::Close(_))) => bail!("VTube Studio closed the connection"),
+        None | Some(Ok(Message::Close(_))) => {
+            Err(peer("VTube Studio closed the connection".into()))
+        }
+        Some(Err(e)) => Err(peer(format!("connection to VTube Studio failed: {e}"))),
         Some(Ok(Message::Text(t))) => Ok(serde_json::from_str(t.as_str()).ok()),
         Some(Ok(Message::Binary(b))) => Ok(serde_json::from_slice(&b).ok()),
         Some(Ok(_)) => Ok(None),
@@ -196,11 +206,11 @@ fn parse(
 
 fn api_result(kind: &str, reply: Value) -> Result<Value> {
     if reply["messageType"] == "APIError" {
-        bail!(
+        return Err(peer(format!(
             "{kind} failed: {} (error {})",
             reply["data"]["message"].as_str().unwrap_or("no message"),
             reply["data"]["errorID"]
-        );
+        )));
     }
     Ok(reply["data"].clone())
 }
@@ -213,7 +223,11 @@ async fn session(
 ) -> Result<()> {
     let (ws, _) = tokio_tungstenite::connect_async(opts.url.as_str())
         .await
-        .context("cannot connect (is VTube Studio running, with \"Start API\" switched on?)")?;
+        .map_err(|e| {
+            peer(format!(
+                "cannot connect (is VTube Studio running, with \"Start API\" switched on?): {e}"
+            ))
+        })?;
     let mut conn = Conn { ws, next_id: 0 };
     authenticate(&mut conn, &opts.token_file, notes).await?;
     create_parameters(&mut conn).await?;
@@ -241,13 +255,15 @@ async fn authenticate(conn: &mut Conn, token_file: &Path, notes: &Notes) -> Resu
     let token = reply["authenticationToken"]
         .as_str()
         .filter(|t| !t.is_empty())
-        .ok_or_else(|| anyhow!("VTube Studio sent no authentication token"))?
+        .ok_or_else(|| peer("VTube Studio sent no authentication token".into()))?
         .to_string();
     if let Err(e) = save_token(token_file, &token) {
-        notes.warn(format!("cannot store the VTube Studio token: {e:#}"));
+        notes.warn(format!("cannot store the VTube Studio token: {e}"));
     }
     if !authenticate_with(conn, &token).await? {
-        bail!("VTube Studio did not accept the token it just issued");
+        return Err(peer(
+            "VTube Studio did not accept the token it just issued".into(),
+        ));
     }
     Ok(())
 }
@@ -272,9 +288,10 @@ fn read_token(path: &Path) -> Option<String> {
 
 fn save_token(path: &Path, token: &str) -> Result<()> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(LiveError::io(format!("cannot create {}", dir.display())))?;
     }
-    std::fs::write(path, token).with_context(|| format!("cannot write {}", path.display()))
+    std::fs::write(path, token).map_err(LiveError::io(format!("cannot write {}", path.display())))
 }
 
 async fn create_parameters(conn: &mut Conn) -> Result<()> {
@@ -325,7 +342,7 @@ async fn inject(
                     if let Err(e) = api_result("InjectParameterDataRequest", reply) {
                         // Errors repeat every frame: show the first few only.
                         if reported < 3 {
-                            notes.warn(format!("VTube Studio: {e:#}"));
+                            notes.warn(format!("VTube Studio: {e}"));
                             reported += 1;
                         }
                     }
