@@ -2,11 +2,14 @@
 # Installs the Debian packages that building and testing Mouthpiece need, if missing:
 # ALSA headers for cpal's microphone capture, pkg-config to find them, Chromium for the
 # OBS page test (which skips without it), and Blender with NumPy (for its `aud` module) for
-# the Blender add-on test (tools/blender-addon-test.sh; skips without them). apt's output
-# goes to stderr: stdout stays for what the callers print.
+# the Blender add-on test (tools/blender-addon-test.sh; skips without them), and PulseAudio with
+# its utilities and ALSA's pulse plugin for the sound-server tests (tools/pulse-harness.sh). apt's
+# output goes to stderr: stdout stays for what the callers print.
 set -euo pipefail
 command -v cargo >/dev/null || { echo "Rust (cargo) is required: https://rustup.rs" >&2; exit 1; }
 packages=(pkg-config libasound2-dev chromium)
+# A private sound server for `live` (crates/mouthpiece/tests/pulse_cli.rs).
+packages+=(pulseaudio pulseaudio-utils libasound2-plugins)
 # Blender's recommended packages are not needed headless.
 no_recommends=(blender python3-numpy)
 missing() {
