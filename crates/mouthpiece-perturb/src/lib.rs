@@ -17,6 +17,7 @@ pub mod augment;
 mod band;
 pub mod condition;
 mod convolve;
+pub mod delay;
 mod error;
 pub mod level;
 pub mod noise;
