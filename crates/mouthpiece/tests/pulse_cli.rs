@@ -426,27 +426,7 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
-    let items: Vec<CorpusItem> = ["TF2", "SM2"]
-        .iter()
-        .flat_map(|spk| ["200001", "200004", "200007"].map(|id| (spk.to_string(), id)))
-        .map(|(speaker, id)| CorpusItem {
-            audio: corpus.join(&speaker).join(format!("{id}.flac")),
-            labels: corpus.join(&speaker).join(format!("{id}.TextGrid")),
-            label_kind: LabelKind::TextGrid,
-            rel: PathBuf::from(&speaker).join(id),
-            speaker,
-            gender: None,
-            sentence: id.to_string(),
-        })
-        .collect();
-    let references: Vec<Vec<Viseme>> = items
-        .iter()
-        .map(|it| {
-            reference_track(it, FPS as u32, AnimatorStyle::Default)
-                .unwrap()
-                .frames
-        })
-        .collect();
+    let (items, references) = dev_recordings(&corpus);
     let files_sync = items
         .iter()
         .zip(&references)
@@ -495,6 +475,65 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
         live_acc >= same_delay_acc - 0.01,
         "through PulseAudio {live_acc:.4}, sync of the same audio {same_delay_acc:.4}"
     );
+}
+
+/// What a delay of the audio within a frame costs, without a sound server: the accuracy test's
+/// concatenation through `sync` (as `live --input --fast`) delayed by 0 to 333 samples (a
+/// half frame), scored on the references' frame grid. Run by hand (the figures in
+/// docs/live.md): `cargo test --release -p mouthpiece --test pulse_cli -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement for docs/live.md; about a minute"]
+fn a_start_delay_within_a_frame_costs_accuracy() {
+    let corpus = repo().join("../shared/corpora/vcc2016/eval");
+    if !corpus.is_dir() {
+        eprintln!("skipping: {} is absent", corpus.display());
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let (items, references) = dev_recordings(&corpus);
+    let accuracy = |delay: usize| {
+        let path = tmp.path().join(format!("dev-{delay}.wav"));
+        let (_, starts) = concatenate(&items, &path, delay);
+        best_offset_score(&offline(&path), &references, &starts)
+    };
+    let figures: Vec<(usize, f64)> = [0, 1, 40, 80, 111, 222, 333]
+        .into_iter()
+        .map(|d| (d, accuracy(d)))
+        .collect();
+    for (d, acc) in &figures {
+        eprintln!(
+            "delayed by {d:3} samples: {:.1}% mouth-class accuracy",
+            100.0 * acc
+        );
+    }
+    assert!(figures.last().unwrap().1 < figures[0].1, "{figures:?}");
+}
+
+/// The accuracy test's recordings, three TF2 and three SM2 eval sentences, and their 24 fps
+/// reference tracks.
+fn dev_recordings(corpus: &Path) -> (Vec<CorpusItem>, Vec<Vec<Viseme>>) {
+    let items: Vec<CorpusItem> = ["TF2", "SM2"]
+        .iter()
+        .flat_map(|spk| ["200001", "200004", "200007"].map(|id| (spk.to_string(), id)))
+        .map(|(speaker, id)| CorpusItem {
+            audio: corpus.join(&speaker).join(format!("{id}.flac")),
+            labels: corpus.join(&speaker).join(format!("{id}.TextGrid")),
+            label_kind: LabelKind::TextGrid,
+            rel: PathBuf::from(&speaker).join(id),
+            speaker,
+            gender: None,
+            sentence: id.to_string(),
+        })
+        .collect();
+    let references = items
+        .iter()
+        .map(|it| {
+            reference_track(it, FPS as u32, AnimatorStyle::Default)
+                .unwrap()
+                .frames
+        })
+        .collect();
+    (items, references)
 }
 
 /// Mouth-class accuracy of a track of the concatenation (recording k from frame `starts[k]`)
