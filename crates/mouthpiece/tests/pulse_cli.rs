@@ -337,11 +337,13 @@ fn a_vanished_source_is_reported_and_capture_resumes_when_it_is_back() {
     pulse.load_source();
     let player = pulse.play_in_background(&clip());
     let resumed = |l: &Live| {
-        let lines = l.lines.lock().unwrap();
-        lines
-            .iter()
-            .any(|m| m["type"] == "input" && m["ok"] == true)
-            && l.visemes() > before + 48
+        let back = {
+            let lines = l.lines.lock().unwrap();
+            lines
+                .iter()
+                .any(|m| m["type"] == "input" && m["ok"] == true)
+        };
+        back && l.visemes() > before + 48
     };
     let back = live.wait_until(Duration::from_secs(15), resumed);
     player.join().unwrap();
