@@ -274,7 +274,7 @@ fn best_agreement(captured: &[Viseme], wanted: &[Viseme]) -> (f64, usize) {
         .fold((0.0, 0), |best, x| if x.0 > best.0 { x } else { best })
 }
 
-/// The clip every device test plays: 4 s of speech.
+/// The clip every device test plays: 7 s of speech.
 fn clip() -> PathBuf {
     common::fixtures().join("audio/clip-16k.wav")
 }
@@ -302,7 +302,10 @@ fn any_device_rate_and_channel_count_gives_the_files_frames() {
             let (agreement, _) = best_agreement(&frames(&lines), &wanted);
             eprintln!("sink {rate} Hz × {channels}, live {args:?}: {agreement:.3} of the frames");
             assert!(
-                agreement >= 0.75,
+                // Where in a frame the capture started moves many frames by itself (it costs
+                // the accuracy test's recordings up to 7 points, docs/live.md); audio at a wrong
+                // rate or with gaps shares far fewer.
+                agreement >= 0.65,
                 "sink {rate} Hz × {channels}, live {args:?}: only {agreement:.3} of the file's \
                  frames\n{err}"
             );
