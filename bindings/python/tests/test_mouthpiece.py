@@ -105,10 +105,11 @@ def test_bad_input_is_an_exception_naming_the_problem(tmp_path):
     (tmp_path / "text.wav").write_text("not audio")
     with pytest.raises(mouthpiece.MouthpieceError, match="text.wav"):
         mouthpiece.sync(tmp_path / "text.wav")
-    with pytest.raises(mouthpiece.MouthpieceError, match="unsupported output frame rate 23"):
+    with pytest.raises(ValueError, match="fps 23 is not a supported frame rate; accepted: 12, 23.976"):
         mouthpiece.sync(CLIP, fps=23)
-    with pytest.raises(ValueError, match="fps 23.976 is not a frame rate"):
-        mouthpiece.LipSync(fps=23.976)
+    with pytest.raises(ValueError, match="fps 23.5 is not a supported frame rate"):
+        mouthpiece.LipSync(fps=23.5)
+    assert mouthpiece.LipSync(fps=29.97).fps == pytest.approx(30000 / 1001)
     with pytest.raises(mouthpiece.MouthpieceError, match="unknown viseme set"):
         mouthpiece.sync(CLIP, viseme_set="papagayo")
     with pytest.raises(ValueError, match="needs its sample_rate"):
