@@ -106,18 +106,20 @@ impl<'a> PhonePosteriors<'a> {
             .iter()
             .map(|sum| ((sum / steps) as f32).max(FLOOR).ln())
             .collect();
-        self.probs
+        let mut scaled: Vec<f32> = self
+            .probs
             .chunks_exact(n)
             .flat_map(|row| {
-                let scaled: Vec<f32> = row
-                    .iter()
+                row.iter()
                     .zip(&log_prior)
                     .map(|(&p, lp)| p.max(FLOOR).ln() - lp)
-                    .collect();
-                // Renormalised per step: a log-probability row again.
-                let norm = scaled.iter().map(|x| x.exp()).sum::<f32>().ln();
-                scaled.into_iter().map(move |x| x - norm)
             })
-            .collect()
+            .collect();
+        // Renormalised per step: a log-probability row again.
+        for row in scaled.chunks_exact_mut(n) {
+            let norm = row.iter().map(|x| x.exp()).sum::<f32>().ln();
+            row.iter_mut().for_each(|x| *x -= norm);
+        }
+        scaled
     }
 }

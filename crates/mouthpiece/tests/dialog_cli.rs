@@ -32,16 +32,21 @@ fn with_builtin_phone_model(args: &[&str]) -> Option<Output> {
     Some(out)
 }
 
-/// `mouthpiece sync CLIP --dialog SCRIPT --phones PHONES`.
-fn sync_with_phones(clip: &Path, script: &Path, phones: &Path) -> Output {
-    run(&[
+/// The arguments of `mouthpiece sync CLIP --dialog SCRIPT --phones PHONES`.
+fn phones_args<'a>(clip: &'a Path, script: &'a Path, phones: &'a Path) -> [&'a str; 6] {
+    [
         "sync",
         arg(clip),
         "--dialog",
         arg(script),
         "--phones",
         arg(phones),
-    ])
+    ]
+}
+
+/// `mouthpiece sync CLIP --dialog SCRIPT --phones PHONES`.
+fn sync_with_phones(clip: &Path, script: &Path, phones: &Path) -> Output {
+    run(&phones_args(clip, script, phones))
 }
 
 /// The run succeeded and warned with `text`.
@@ -185,14 +190,7 @@ fn the_right_script_gives_phones_for_every_word() {
     let script = librivox("austen-0880.txt");
     let grid_path = tmp.path().join("take.TextGrid");
     let tsv_path = tmp.path().join("take.tsv");
-    let Some(out) = with_builtin_phone_model(&[
-        "sync",
-        arg(&clip),
-        "--dialog",
-        arg(&script),
-        "--phones",
-        arg(&grid_path),
-    ]) else {
+    let Some(out) = with_builtin_phone_model(&phones_args(&clip, &script, &grid_path)) else {
         return;
     };
     assert!(out.status.success(), "{}", stderr(&out));
@@ -290,14 +288,7 @@ fn the_phone_model_finds_the_corpus_phone_times() {
         let audio = dev.join(spk).join(format!("{id}.flac"));
         let grid_path = tmp.path().join(format!("{spk}-{id}.TextGrid"));
         let script = audio.with_extension("txt");
-        let Some(out) = with_builtin_phone_model(&[
-            "sync",
-            arg(&audio),
-            "--dialog",
-            arg(&script),
-            "--phones",
-            arg(&grid_path),
-        ]) else {
+        let Some(out) = with_builtin_phone_model(&phones_args(&audio, &script, &grid_path)) else {
             return;
         };
         assert!(out.status.success(), "{}", stderr(&out));
