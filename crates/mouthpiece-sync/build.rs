@@ -1,5 +1,6 @@
-//! Embeds the built-in models that exist at build time: `models/default.safetensors` (visemes)
-//! and `models/phones.safetensors` (the transcript aligner's phone model).
+//! Embeds the built-in models that exist at build time: `models/default.safetensors` (the live
+//! lip-sync model), `models/offline.safetensors` (the offline one, for files) and
+//! `models/phones.safetensors` (the transcript aligner's phone model).
 
 use std::path::PathBuf;
 
@@ -7,6 +8,11 @@ fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     for (file, cfg, env) in [
         ("default", "builtin_model", "MOUTHPIECE_BUILTIN_MODEL"),
+        (
+            "offline",
+            "builtin_offline_model",
+            "MOUTHPIECE_BUILTIN_OFFLINE_MODEL",
+        ),
         (
             "phones",
             "builtin_phone_model",

@@ -6,6 +6,9 @@
 //! allocates). [`LipSync::finish`] ends the stream as if the microphone went silent, so the last
 //! frames come out; the offline path ([`sync_samples`]) is exactly push-then-finish, which is why
 //! streaming and offline results are identical however the input is chunked.
+//!
+//! An offline (bidirectional) model cannot stream: [`sync_samples`] runs it over the whole
+//! recording through [`crate::posteriors`] and then the same decision and filter.
 
 use crate::decision::decide;
 use crate::features::{FeatureConfigError, FeatureExtractor};
@@ -13,7 +16,8 @@ use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
 use crate::fps::{supported_fps_list, Fps, SUPPORTED_FPS};
 use crate::model::lstm::softmax;
 use crate::model::{Lstm, LstmState, Model, ModelOutputs};
-use crate::resample::{BlockResampler, ResampleError};
+use crate::posteriors::posteriors_with_tail;
+use crate::resample::{resample, BlockResampler, ResampleError};
 use crate::viseme::{Viseme, NUM_VISEMES};
 
 /// How the engine is run.
@@ -49,6 +53,9 @@ pub enum EngineError {
     /// The model outputs phones (the transcript aligner's), not visemes.
     #[error("this is a phone model (the transcript aligner's), not a viseme model: it cannot drive the engine")]
     PhoneModel,
+    /// The model is bidirectional: it needs the whole recording, so it cannot stream.
+    #[error("this is an offline (bidirectional) model: it reads whole files and cannot stream; use a live model")]
+    OfflineModel,
 }
 
 /// One output frame.
@@ -92,6 +99,18 @@ pub struct OwnedVisemeEvent {
     pub probabilities: [f32; NUM_VISEMES],
 }
 
+impl OwnedVisemeEvent {
+    /// The event, borrowing its probabilities.
+    pub fn as_event(&self) -> VisemeEvent<'_> {
+        VisemeEvent {
+            frame: self.frame,
+            time: self.time,
+            viseme: self.viseme,
+            probabilities: &self.probabilities,
+        }
+    }
+}
+
 /// A real-time lip-sync stream.
 pub struct LipSync {
     /// Passes samples through when the input is at the model's rate.
@@ -110,12 +129,18 @@ struct Decoder {
     inv_std: Vec<f32>,
     normalised: Vec<f32>,
     logits: Vec<f32>,
-    /// Probabilities of the last `NOISE_FILTER_LOOKAHEAD + 1` steps, by step modulo its length.
-    probabilities: Vec<[f32; NUM_VISEMES]>,
     shift: u64,
-    filter: VisemeFilter,
     /// Feature frames seen so far.
     frames_in: u64,
+    animator: Animator,
+}
+
+/// Per-step probabilities to output frames: the decision and the filter, shared by the
+/// streaming and the offline path.
+struct Animator {
+    /// Probabilities of the last `NOISE_FILTER_LOOKAHEAD + 1` steps, by step modulo its length.
+    probabilities: Vec<[f32; NUM_VISEMES]>,
+    filter: VisemeFilter,
     /// Output frames emitted so far.
     frames_out: u64,
     /// Frames at or past this index are not emitted (set while finishing a stream).
@@ -125,11 +150,9 @@ struct Decoder {
 impl LipSync {
     /// An engine running `model` as `config` says, or why it cannot.
     pub fn new(model: &Model, config: EngineConfig) -> Result<Self, EngineError> {
-        if !SUPPORTED_FPS.contains(&config.fps) {
-            return Err(EngineError::Fps(config.fps));
-        }
-        if model.outputs() != ModelOutputs::Visemes {
-            return Err(EngineError::PhoneModel);
+        check_runnable(model, config)?;
+        if model.is_offline() {
+            return Err(EngineError::OfflineModel);
         }
         let features = &model.metadata().features;
         // The block the file path uses too, so a microphone gives the samples a file would.
@@ -138,7 +161,7 @@ impl LipSync {
         Ok(LipSync {
             resampler,
             extractor: FeatureExtractor::new(features)?,
-            decoder: Decoder::new(model, VisemeFilter::new(config.fps, steps_per_second)),
+            decoder: Decoder::new(model, Animator::new(config.fps, steps_per_second)),
             input_rate: config.input_rate,
             input_samples: 0,
         })
@@ -152,7 +175,7 @@ impl LipSync {
 
     /// Output frame rate.
     pub fn fps(&self) -> Fps {
-        self.decoder.filter.fps()
+        self.decoder.animator.filter.fps()
     }
 
     /// Pushes samples at the configured input rate; calls `on_event` for each finished frame.
@@ -178,9 +201,10 @@ impl LipSync {
     /// Ends the stream: emits the remaining frames of the audio pushed so far (every frame
     /// that starts before its end, i.e. ⌊duration · fps⌋ frames in all) and resets the engine.
     pub fn finish(&mut self, mut on_event: impl FnMut(&VisemeEvent<'_>)) {
-        self.decoder.frame_limit = self.fps().frames_in(self.input_samples, self.input_rate);
+        self.decoder.animator.frame_limit =
+            self.fps().frames_in(self.input_samples, self.input_rate);
         let silence = [0.0f32; 160];
-        while self.decoder.frames_out < self.decoder.frame_limit {
+        while !self.decoder.animator.is_done() {
             self.feed(&silence, &mut on_event);
         }
         self.reset();
@@ -195,8 +219,20 @@ impl LipSync {
     }
 }
 
+/// Why `model` cannot be run as `config` says by [`sync_samples`] (a live or offline model);
+/// [`LipSync::new`] also refuses offline models.
+pub fn check_runnable(model: &Model, config: EngineConfig) -> Result<(), EngineError> {
+    if !SUPPORTED_FPS.contains(&config.fps) {
+        return Err(EngineError::Fps(config.fps));
+    }
+    if model.outputs() != ModelOutputs::Visemes {
+        return Err(EngineError::PhoneModel);
+    }
+    Ok(())
+}
+
 impl Decoder {
-    fn new(model: &Model, filter: VisemeFilter) -> Self {
+    fn new(model: &Model, animator: Animator) -> Self {
         let lstm = Lstm::new(model.weights());
         let dim = lstm.input_size();
         Decoder {
@@ -206,12 +242,9 @@ impl Decoder {
             inv_std: model.norm_std().iter().map(|s| 1.0 / s).collect(),
             normalised: vec![0.0; dim],
             logits: vec![0.0; NUM_VISEMES],
-            probabilities: vec![[0.0; NUM_VISEMES]; NOISE_FILTER_LOOKAHEAD + 1],
             shift: model.shift() as u64,
-            filter,
             frames_in: 0,
-            frames_out: 0,
-            frame_limit: u64::MAX,
+            animator,
         }
     }
 
@@ -230,11 +263,39 @@ impl Decoder {
         let t = self.frames_in;
         self.frames_in += 1;
         // The output after frame t is the viseme of step t − d.
-        let Some(step) = t.checked_sub(self.shift) else {
-            return;
-        };
+        if let Some(step) = t.checked_sub(self.shift) {
+            let logits = &self.logits;
+            self.animator
+                .push(step, |probs| softmax(logits, probs), on_event);
+        }
+    }
+
+    fn reset(&mut self) {
+        self.state.reset();
+        self.frames_in = 0;
+        self.animator.reset();
+    }
+}
+
+impl Animator {
+    fn new(fps: Fps, steps_per_second: u32) -> Self {
+        Animator {
+            probabilities: vec![[0.0; NUM_VISEMES]; NOISE_FILTER_LOOKAHEAD + 1],
+            filter: VisemeFilter::new(fps, steps_per_second),
+            frames_out: 0,
+            frame_limit: u64::MAX,
+        }
+    }
+
+    /// Takes step `step`, whose probabilities `fill` writes, and reports the frame it completes.
+    fn push(
+        &mut self,
+        step: u64,
+        fill: impl FnOnce(&mut [f32; NUM_VISEMES]),
+        on_event: &mut impl FnMut(&VisemeEvent<'_>),
+    ) {
         let slot = (step % self.probabilities.len() as u64) as usize;
-        softmax(&self.logits, &mut self.probabilities[slot]);
+        fill(&mut self.probabilities[slot]);
         let prediction = decide(&self.probabilities[slot]);
         let Some(out) = self.filter.push(step, prediction) else {
             return;
@@ -252,25 +313,119 @@ impl Decoder {
         });
     }
 
+    /// Whether every frame up to the limit has been emitted.
+    fn is_done(&self) -> bool {
+        self.frames_out >= self.frame_limit
+    }
+
     fn reset(&mut self) {
-        self.state.reset();
         self.filter.reset();
-        self.frames_in = 0;
         self.frames_out = 0;
         self.frame_limit = u64::MAX;
     }
 }
 
-/// Lip-syncs a whole buffer: the events a stream gives for these samples followed by
-/// [`LipSync::finish`].
+/// Lip-syncs a whole buffer. For a live model: the events a stream gives for these samples
+/// followed by [`LipSync::finish`]. For an offline model: its probabilities over the whole
+/// recording, then the same decision and filter, for the same ⌊duration · fps⌋ frames.
 pub fn sync_samples(
     model: &Model,
     config: EngineConfig,
     samples: &[f32],
 ) -> Result<Vec<OwnedVisemeEvent>, EngineError> {
-    let mut engine = LipSync::new(model, config)?;
     let mut events = Vec::new();
+    if model.is_offline() {
+        sync_offline(model, config, samples, |e| events.push(e.to_owned()))?;
+        return Ok(events);
+    }
+    let mut engine = LipSync::new(model, config)?;
     engine.push(samples, |e| events.push(e.to_owned()));
     engine.finish(|e| events.push(e.to_owned()));
     Ok(events)
+}
+
+/// The offline path of [`sync_samples`].
+fn sync_offline(
+    model: &Model,
+    config: EngineConfig,
+    samples: &[f32],
+    mut on_event: impl FnMut(&VisemeEvent<'_>),
+) -> Result<(), EngineError> {
+    check_runnable(model, config)?;
+    let features = &model.metadata().features;
+    let samples = resample(samples, config.input_rate, features.sample_rate)?;
+    let steps_per_second = features.sample_rate / features.hop as u32;
+    let mut animator = Animator::new(config.fps, steps_per_second);
+    animator.frame_limit = config
+        .fps
+        .frames_in(samples.len() as u64, features.sample_rate);
+    // The filter decides a frame a few steps after the one it shows, and the last frame's
+    // step may be the audio's last: those steps are silence, as at the end of a stream.
+    let tail = NOISE_FILTER_LOOKAHEAD + 2;
+    let probs = posteriors_with_tail(model, &samples, tail)?;
+    for step in 0..probs.frames {
+        let row = probs.row(step);
+        animator.push(step as u64, |p| p.copy_from_slice(row), &mut on_event);
+        if animator.is_done() {
+            break;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn speechlike(n: usize) -> Vec<f32> {
+        (0..n)
+            .map(|i| {
+                let t = i as f32 / 16_000.0;
+                let envelope = (t * 3.0).sin().max(0.0);
+                envelope
+                    * ((t * 220.0 * std::f32::consts::TAU).sin()
+                        + 0.5 * (t * 1250.0 * std::f32::consts::TAU).sin())
+            })
+            .collect()
+    }
+
+    /// The offline path's decision, filter and frame count are the engine's: for a live model
+    /// the two give the same events.
+    #[test]
+    fn offline_path_equals_the_stream_for_a_live_model() {
+        let model = Model::seeded(16, 6, 5);
+        for (fps, n) in [(24, 37_123), (30, 16_000), (60, 801)] {
+            let config = EngineConfig {
+                fps: Fps::from(fps),
+                ..EngineConfig::default()
+            };
+            let samples = speechlike(n);
+            let streamed = sync_samples(&model, config, &samples).unwrap();
+            let mut offline = Vec::new();
+            sync_offline(&model, config, &samples, |e| offline.push(e.to_owned())).unwrap();
+            assert_eq!(offline, streamed, "{fps} fps, {n} samples");
+            assert_eq!(
+                streamed.len() as u64,
+                config.fps.frames_in(n as u64, 16_000)
+            );
+        }
+    }
+
+    #[test]
+    fn an_offline_model_syncs_whole_buffers_and_refuses_to_stream() {
+        let model = Model::seeded_offline(16, 5);
+        let err = LipSync::new(&model, EngineConfig::default()).err().unwrap();
+        assert!(matches!(err, EngineError::OfflineModel), "{err}");
+        let samples = speechlike(40_000);
+        let events = sync_samples(&model, EngineConfig::default(), &samples).unwrap();
+        assert_eq!(events.len(), 60);
+        assert!(events.iter().enumerate().all(|(k, e)| e.frame == k as u64));
+        // At 48 kHz the audio is resampled first: the same number of frames.
+        let config = EngineConfig {
+            input_rate: 48_000,
+            ..EngineConfig::default()
+        };
+        let upsampled = resample(&samples, 16_000, 48_000).unwrap();
+        assert_eq!(sync_samples(&model, config, &upsampled).unwrap().len(), 60);
+    }
 }

@@ -56,7 +56,9 @@ pub mod posteriors;
 pub mod resample;
 pub mod viseme;
 
-pub use engine::{sync_samples, EngineConfig, EngineError, LipSync, OwnedVisemeEvent, VisemeEvent};
+pub use engine::{
+    check_runnable, sync_samples, EngineConfig, EngineError, LipSync, OwnedVisemeEvent, VisemeEvent,
+};
 pub use features::{
     extract_features, ConditionerConfig, FeatureConfig, FeatureConfigError, FeatureExtractor,
     FeatureMatrix, InputConditioner, SAMPLE_RATE,

@@ -33,32 +33,38 @@ impl Posteriors {
 
 /// The probabilities `model` gives each step of `samples` (at the model's sample rate).
 pub fn posteriors(model: &Model, samples: &[f32]) -> Result<Posteriors, FeatureConfigError> {
+    posteriors_with_tail(model, samples, 0)
+}
+
+/// [`posteriors`] of `samples` followed by `tail` steps of silence (their rows included).
+pub(crate) fn posteriors_with_tail(
+    model: &Model,
+    samples: &[f32],
+    tail: usize,
+) -> Result<Posteriors, FeatureConfigError> {
     let config = &model.metadata().features;
     let shift = model.shift();
-    let steps = samples.len().div_ceil(config.hop);
+    let steps = samples.len().div_ceil(config.hop) + tail;
     let mut padded = samples.to_vec();
     padded.resize((steps + shift) * config.hop, 0.0);
-    let features = extract_features(config, &padded)?;
-    let lstm = Lstm::new(model.weights());
-    let mut state = lstm.new_state();
-    let (classes, dim) = (lstm.classes(), features.dim);
+    let mut features = extract_features(config, &padded)?;
+    let dim = features.dim;
     let inv_std: Vec<f32> = model.norm_std().iter().map(|s| 1.0 / s).collect();
-    let mut normalised = vec![0.0; dim];
-    let mut logits = vec![0.0; classes];
+    for frame in features.data.chunks_exact_mut(dim) {
+        for ((x, m), s) in frame.iter_mut().zip(model.norm_mean()).zip(&inv_std) {
+            *x = (*x - m) * s;
+        }
+    }
+    let lstm = Lstm::new(model.weights());
+    let classes = lstm.classes();
+    let logits = lstm.run(&features.data);
     let mut probs = vec![0.0; steps * classes];
-    for (t, frame) in features.data.chunks_exact(dim).enumerate() {
-        for (((n, x), m), s) in normalised
-            .iter_mut()
-            .zip(frame)
-            .zip(model.norm_mean())
-            .zip(&inv_std)
-        {
-            *n = (x - m) * s;
-        }
-        lstm.step(&mut state, &normalised, &mut logits);
-        if let Some(step) = t.checked_sub(shift).filter(|&s| s < steps) {
-            softmax(&logits, &mut probs[step * classes..(step + 1) * classes]);
-        }
+    // The output after feature frame t is the class of step t − d.
+    for (row, logits) in probs
+        .chunks_exact_mut(classes)
+        .zip(logits.chunks_exact(classes).skip(shift))
+    {
+        softmax(logits, row);
     }
     Ok(Posteriors {
         classes,

@@ -17,7 +17,9 @@ pub mod score;
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::animator::AnimatorStyle;
-use mouthpiece_core::{sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme};
+use mouthpiece_core::{
+    check_runnable, sync_samples, EngineConfig, EngineError, Fps, Model, Viseme,
+};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::corpus::{reference_track, Corpus, CorpusItem, SkippedFile};
 use mouthpiece_io::CueError;
@@ -180,7 +182,7 @@ pub fn evaluate_with_progress(
     };
     if let Some(model) = model {
         // Fails on an unsupported frame rate before any file is decoded.
-        LipSync::new(model, config)?;
+        check_runnable(model, config)?;
     }
     let mut systems: Vec<System> = model.map(|_| System::Engine).into_iter().collect();
     systems.extend(opts.compare.iter().cloned().map(System::CueFiles));

@@ -14,7 +14,7 @@
 pub mod model;
 pub mod pipeline;
 
-pub use model::{builtin_model, load_model, load_phone_model, ModelSourceError};
+pub use model::{builtin_model, load_file_model, load_model, load_phone_model, ModelSourceError};
 pub use pipeline::{
     first_bad_sample, sync_buffer, sync_file, sync_stream, CueStarts, SyncError, SyncOptions,
     Synced,

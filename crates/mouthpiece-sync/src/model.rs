@@ -1,16 +1,23 @@
-//! The models a lip sync runs: a model file, or the one built into the library. Lip-sync
-//! (viseme) models drive the engine; phone models are transcript mode's acoustics.
+//! The models a lip sync runs: a model file, or one built into the library. Lip-sync (viseme)
+//! models are live (they stream: `live`, the engine) or offline (bidirectional: files only, the
+//! default of `sync`); phone models are transcript mode's acoustics.
 
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::{Model, ModelError, ModelOutputs};
 
-// `build.rs` embeds `models/default.safetensors` and `models/phones.safetensors` when they exist
-// at build time.
+// `build.rs` embeds `models/default.safetensors`, `models/offline.safetensors` and
+// `models/phones.safetensors` when they exist at build time.
 #[cfg(builtin_model)]
 const BUILTIN: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_MODEL")));
 #[cfg(not(builtin_model))]
 const BUILTIN: Option<&[u8]> = None;
+
+#[cfg(builtin_offline_model)]
+const BUILTIN_OFFLINE: Option<&[u8]> =
+    Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_OFFLINE_MODEL")));
+#[cfg(not(builtin_offline_model))]
+const BUILTIN_OFFLINE: Option<&[u8]> = None;
 
 #[cfg(builtin_phone_model)]
 const BUILTIN_PHONES: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_PHONE_MODEL")));
@@ -98,9 +105,24 @@ pub fn load_phone_model(path: Option<&Path>) -> Result<Model, ModelSourceError> 
     load(path, ModelOutputs::Phones)
 }
 
-/// The lip-sync model built into the library (`models/default.safetensors` at build time).
+/// The live lip-sync model built into the library (`models/default.safetensors` at build time).
 pub fn builtin_model() -> Result<Model, ModelSourceError> {
     load(None, ModelOutputs::Visemes)
+}
+
+/// The model for lip-syncing files: the model file at `path`; else the built-in offline model
+/// (`models/offline.safetensors` at build time), unless `live` asks for the live one or the
+/// build has no offline model.
+pub fn load_file_model(path: Option<&Path>, live: bool) -> Result<Model, ModelSourceError> {
+    match (path, BUILTIN_OFFLINE) {
+        (None, Some(bytes)) if !live => {
+            Model::from_bytes(bytes).map_err(|detail| ModelSourceError::BuiltinCorrupt {
+                outputs: ModelOutputs::Visemes,
+                detail,
+            })
+        }
+        _ => load_model(path),
+    }
 }
 
 fn load(path: Option<&Path>, wanted: ModelOutputs) -> Result<Model, ModelSourceError> {

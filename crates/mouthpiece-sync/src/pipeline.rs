@@ -1,12 +1,13 @@
 //! Audio through the engine into a cue track, as `mouthpiece sync` does it.
 //!
 //! The audio streams from the decoder into the engine block by block, so memory does not grow
-//! with the clip's length (only the cue list does, a few bytes per cue).
+//! with the clip's length (only the cue list does, a few bytes per cue). An offline model reads
+//! the whole clip at once: its samples are kept (4 bytes per sample, 3.8 MB a minute).
 
 use std::path::Path;
 
 use mouthpiece_core::{
-    EngineConfig, EngineError, Fps, LipSync, Model, Viseme, VisemeEvent, VisemeSet,
+    sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme, VisemeEvent, VisemeSet,
 };
 use mouthpiece_io::audio::{stream_audio, stream_samples, AudioError, AudioInfo, TARGET_RATE};
 use mouthpiece_io::cues::CueTrack;
@@ -98,6 +99,8 @@ pub fn sync_buffer(
 
 /// Lip-syncs what `decode` delivers: it hands 16 kHz mono blocks to the callback it is given
 /// and returns what it found ([`stream_audio`] or [`mouthpiece_io::audio::stream_reader`] do).
+/// A live model lip-syncs the blocks as they come; an offline model needs the whole clip, so
+/// its samples are gathered first.
 pub fn sync_stream(
     model: &Model,
     options: &SyncOptions,
@@ -108,13 +111,16 @@ pub fn sync_stream(
         fps: options.fps,
         input_rate: TARGET_RATE,
     };
-    let mut lipsync = LipSync::new(model, config)?;
+    let mut lipsync = match model.is_offline() {
+        true => None,
+        false => Some(LipSync::new(model, config)?),
+    };
     let mut cues = CueStarts::new(options.set);
     let (mut samples, mut frames) = (Vec::new(), Vec::new());
-    let keep = options.keep_audio;
+    let keep = options.keep_audio || lipsync.is_none();
     let mut on_event = |event: &VisemeEvent<'_>| {
         cues.push(event);
-        if keep {
+        if options.keep_audio {
             frames.push(event.viseme);
         }
     };
@@ -122,14 +128,26 @@ pub fn sync_stream(
         if keep {
             samples.extend_from_slice(block);
         }
-        lipsync.push(block, &mut on_event)
+        if let Some(lipsync) = &mut lipsync {
+            lipsync.push(block, &mut on_event)
+        }
     })?;
     if audio.incomplete && !options.allow_incomplete {
         return Err(SyncError::Incomplete {
             reasons: incomplete_reasons(&audio),
         });
     }
-    lipsync.finish(&mut on_event);
+    match &mut lipsync {
+        Some(lipsync) => lipsync.finish(&mut on_event),
+        None => {
+            for event in sync_samples(model, config, &samples)? {
+                on_event(&event.as_event());
+            }
+        }
+    }
+    if !options.keep_audio {
+        samples = Vec::new();
+    }
     // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
     let starts = if audio.silent {
         vec![(0.0, options.set.shape(Viseme::REST))]

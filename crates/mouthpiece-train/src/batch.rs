@@ -75,6 +75,8 @@ pub struct Batch {
     pub steps: usize,
     /// Sequences B.
     pub size: usize,
+    /// Network steps of each sequence (its segment plus d); the rest of its column is padding.
+    pub lengths: Vec<usize>,
 }
 
 /// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`. With
@@ -130,6 +132,7 @@ pub fn build_batch(
         scored,
         steps,
         size: b,
+        lengths: members.iter().map(|&m| segs[m].len + shift).collect(),
     })
 }
 

@@ -14,14 +14,14 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use candle_core::{Device, Tensor};
-use mouthpiece_core::model::LstmWeights;
+use mouthpiece_core::model::{DirectionWeights, LstmWeights};
 use serde::{Deserialize, Serialize};
 
 use crate::adam::Adam;
 use crate::average::WeightAverage;
 use crate::dataset::NormStats;
 use crate::error::{Result, TrainError};
-use crate::network::{Network, PARAMETER_NAMES};
+use crate::network::{parameter_names, Network, PARAMETER_NAMES, REVERSE_PARAMETER_NAMES};
 use crate::recipe::Recipe;
 use crate::trainer::{Best, EpochRecord, TrainState};
 
@@ -67,7 +67,8 @@ pub fn save(model: &Path, state: &TrainState, run: &RunIdentity) -> Result<()> {
     let (tensor_path, json_path) = checkpoint_paths(model);
     let mut tensors: HashMap<String, Tensor> = HashMap::new();
     let params = state.network.parameters();
-    for (i, name) in PARAMETER_NAMES.iter().enumerate() {
+    let names = state.network.parameter_names();
+    for (i, name) in names.iter().enumerate() {
         let shape = params[i].shape();
         tensors.insert(format!("param.{name}"), params[i].as_tensor().clone());
         tensors.insert(
@@ -80,14 +81,14 @@ pub fn save(model: &Path, state: &TrainState, run: &RunIdentity) -> Result<()> {
         );
     }
     if let Some(average) = &state.average {
-        for (i, name) in PARAMETER_NAMES.iter().enumerate() {
+        for (i, name) in names.iter().enumerate() {
             let values = Tensor::from_slice(&average.sums[i], params[i].shape(), &Device::Cpu)?;
             tensors.insert(format!("average.{name}"), values);
         }
     }
     if let Some(best) = &state.best {
         let best_net = Network::from_weights(&best.weights)?;
-        for (var, name) in best_net.parameters().iter().zip(PARAMETER_NAMES) {
+        for (var, name) in best_net.parameters().iter().zip(&names) {
             tensors.insert(format!("best.{name}"), var.as_tensor().clone());
         }
     }
@@ -183,13 +184,14 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
     let (lr, beta1, beta2, epsilon) = json.adam;
     let mut adam = Adam::new(lr, &[]);
     (adam.beta1, adam.beta2, adam.epsilon, adam.step) = (beta1, beta2, epsilon, json.adam_step);
-    for name in PARAMETER_NAMES {
+    let names = parameter_names(run.recipe.bidirectional);
+    for name in &names {
         adam.m.push(flat(&format!("adam.m.{name}"))?);
         adam.v.push(flat(&format!("adam.v.{name}"))?);
     }
     let average = match run.recipe.weight_average {
         Some(decay) => {
-            let sums = PARAMETER_NAMES
+            let sums = names
                 .iter()
                 .map(|name| flat(&format!("average.{name}")))
                 .collect::<Result<_>>()?;
@@ -237,7 +239,7 @@ fn check_identity(saved: &RunIdentity, now: &RunIdentity, path: &Path) -> Result
     )))
 }
 
-/// Engine-layout weights from the five `prefix.*` tensors.
+/// Engine-layout weights from the `prefix.*` tensors (five, or eight for a bidirectional run).
 fn weights_from(
     flat: &dyn Fn(&str) -> Result<Vec<f32>>,
     prefix: &str,
@@ -247,6 +249,15 @@ fn weights_from(
     let weight_ih = get(PARAMETER_NAMES[0])?;
     let hidden = run.recipe.hidden;
     let output_bias = get(PARAMETER_NAMES[4])?;
+    let reverse = match run.recipe.bidirectional {
+        true => Some(DirectionWeights {
+            weight_ih: get(REVERSE_PARAMETER_NAMES[0])?,
+            weight_hh: get(REVERSE_PARAMETER_NAMES[1])?,
+            bias_ih: get(REVERSE_PARAMETER_NAMES[2])?,
+            bias_hh: vec![0.0; 4 * hidden],
+        }),
+        false => None,
+    };
     Ok(LstmWeights {
         input: weight_ih.len() / (4 * hidden),
         hidden,
@@ -257,5 +268,6 @@ fn weights_from(
         bias_hh: vec![0.0; 4 * hidden],
         output_weight: get(PARAMETER_NAMES[3])?,
         output_bias,
+        reverse,
     })
 }

@@ -174,6 +174,7 @@ pub fn export_model(
 ) -> Result<Model, ModelError> {
     let mut metadata = ModelMetadata::with_outputs(outputs, weights.hidden, shift);
     metadata.features = features.clone();
+    metadata.bidirectional = weights.reverse.is_some();
     metadata.provenance = provenance;
     Model::new(
         metadata,

@@ -1,5 +1,6 @@
 //! The network being trained: the paper's single-layer unidirectional LSTM, dropout on its
-//! outputs, and a linear layer to the 12 viseme logits, in candle.
+//! outputs, and a linear layer to the 12 viseme logits, in candle. An offline model adds a
+//! second LSTM that reads each sequence backwards; the linear layer reads both.
 //!
 //! Parameters are kept in the engine's (PyTorch) layout, so export is a copy: gates i, f, g, o;
 //! `weight_ih` `[4H, F]`, `weight_hh` `[4H, H]`. The two PyTorch biases are one parameter here
@@ -13,7 +14,7 @@
 //! makes candle's backward pass O(T²), as it pads each step's gradient to the full tensor.)
 
 use candle_core::{DType, Device, Result, Tensor, Var, D};
-use mouthpiece_core::model::LstmWeights;
+use mouthpiece_core::model::{DirectionWeights, LstmWeights};
 
 use crate::recurrence::Recurrence;
 use crate::rng::Rng;
@@ -29,9 +30,12 @@ pub struct Network {
     bias: Var,
     output_weight: Var,
     output_bias: Var,
+    /// The backward direction's `weight_ih`, `weight_hh` and bias, for an offline model.
+    reverse: Option<[Var; 3]>,
 }
 
-/// Names of the parameters in [`Network::parameters`] order, as stored in checkpoints.
+/// Names of a unidirectional network's parameters in [`Network::parameters`] order, as stored
+/// in checkpoints.
 pub const PARAMETER_NAMES: [&str; 5] = [
     "lstm.weight_ih",
     "lstm.weight_hh",
@@ -40,23 +44,51 @@ pub const PARAMETER_NAMES: [&str; 5] = [
     "output.bias",
 ];
 
+/// Names of the backward direction's parameters, which follow [`PARAMETER_NAMES`].
+pub const REVERSE_PARAMETER_NAMES: [&str; 3] = [
+    "lstm_reverse.weight_ih",
+    "lstm_reverse.weight_hh",
+    "lstm_reverse.bias",
+];
+
 impl Network {
-    /// Fresh weights: PyTorch's default initialisation (uniform ±1/√H for the LSTM and the
-    /// output layer, whose fan-in is H), drawn from `rng`.
-    pub fn init(input: usize, hidden: usize, classes: usize, rng: &mut Rng) -> Result<Self> {
-        let bound = 1.0 / (hidden as f32).sqrt();
-        let mut draw = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.symmetric(bound)).collect() };
-        let weights = LstmWeights {
+    /// Fresh weights: PyTorch's default initialisation (uniform ±1/√H for the LSTM and
+    /// ±1/√fan-in for the output layer), drawn from `rng`; the backward direction's, for a
+    /// `bidirectional` network, are drawn after the others, so a unidirectional network of the
+    /// same seed is unchanged.
+    pub fn init(
+        input: usize,
+        hidden: usize,
+        classes: usize,
+        bidirectional: bool,
+        rng: &mut Rng,
+    ) -> Result<Self> {
+        let directions = 1 + usize::from(bidirectional);
+        let mut draw = |n: usize, fan_in: usize| -> Vec<f32> {
+            let bound = 1.0 / (fan_in as f32).sqrt();
+            (0..n).map(|_| rng.symmetric(bound)).collect()
+        };
+        let h = hidden;
+        let mut weights = LstmWeights {
             input,
             hidden,
             classes,
-            weight_ih: draw(4 * hidden * input),
-            weight_hh: draw(4 * hidden * hidden),
-            bias_ih: draw(4 * hidden),
-            bias_hh: vec![0.0; 4 * hidden],
-            output_weight: draw(classes * hidden),
-            output_bias: draw(classes),
+            weight_ih: draw(4 * h * input, h),
+            weight_hh: draw(4 * h * h, h),
+            bias_ih: draw(4 * h, h),
+            bias_hh: vec![0.0; 4 * h],
+            output_weight: draw(classes * directions * h, directions * h),
+            output_bias: draw(classes, directions * h),
+            reverse: None,
         };
+        if bidirectional {
+            weights.reverse = Some(DirectionWeights {
+                weight_ih: draw(4 * h * input, h),
+                weight_hh: draw(4 * h * h, h),
+                bias_ih: draw(4 * h, h),
+                bias_hh: vec![0.0; 4 * h],
+            });
+        }
         Self::from_weights(&weights)
     }
 
@@ -64,21 +96,26 @@ impl Network {
     pub fn from_weights(w: &LstmWeights) -> Result<Self> {
         let (f, h, c) = (w.input, w.hidden, w.classes);
         let dev = Device::Cpu;
-        let bias: Vec<f32> = w
-            .bias_ih
-            .iter()
-            .zip(&w.bias_hh)
-            .map(|(a, b)| a + b)
-            .collect();
+        let summed =
+            |a: &[f32], b: &[f32]| -> Vec<f32> { a.iter().zip(b).map(|(a, b)| a + b).collect() };
+        let reverse = match &w.reverse {
+            Some(r) => Some([
+                Var::from_slice(&r.weight_ih, (4 * h, f), &dev)?,
+                Var::from_slice(&r.weight_hh, (4 * h, h), &dev)?,
+                Var::from_slice(&summed(&r.bias_ih, &r.bias_hh), 4 * h, &dev)?,
+            ]),
+            None => None,
+        };
         Ok(Network {
             input: f,
             hidden: h,
             classes: c,
             weight_ih: Var::from_slice(&w.weight_ih, (4 * h, f), &dev)?,
             weight_hh: Var::from_slice(&w.weight_hh, (4 * h, h), &dev)?,
-            bias: Var::from_slice(&bias, 4 * h, &dev)?,
-            output_weight: Var::from_slice(&w.output_weight, (c, h), &dev)?,
+            bias: Var::from_slice(&summed(&w.bias_ih, &w.bias_hh), 4 * h, &dev)?,
+            output_weight: Var::from_slice(&w.output_weight, (c, w.directions() * h), &dev)?,
             output_bias: Var::from_slice(&w.output_bias, c, &dev)?,
+            reverse,
         })
     }
 
@@ -86,12 +123,21 @@ impl Network {
     /// order; for the weight average).
     pub fn with_values(&self, values: &[Vec<f32>]) -> Result<Self> {
         let var = |v: &Var, value: &Vec<f32>| Var::from_slice(value, v.shape(), &Device::Cpu);
+        let reverse = match &self.reverse {
+            Some([ih, hh, b]) => Some([
+                var(ih, &values[5])?,
+                var(hh, &values[6])?,
+                var(b, &values[7])?,
+            ]),
+            None => None,
+        };
         Ok(Network {
             weight_ih: var(&self.weight_ih, &values[0])?,
             weight_hh: var(&self.weight_hh, &values[1])?,
             bias: var(&self.bias, &values[2])?,
             output_weight: var(&self.output_weight, &values[3])?,
             output_bias: var(&self.output_bias, &values[4])?,
+            reverse,
             ..*self
         })
     }
@@ -99,6 +145,16 @@ impl Network {
     /// The weights in the engine's layout.
     pub fn to_weights(&self) -> Result<LstmWeights> {
         let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();
+        let zeros = vec![0.0; 4 * self.hidden];
+        let reverse = match &self.reverse {
+            Some([ih, hh, b]) => Some(DirectionWeights {
+                weight_ih: flat(ih)?,
+                weight_hh: flat(hh)?,
+                bias_ih: flat(b)?,
+                bias_hh: zeros.clone(),
+            }),
+            None => None,
+        };
         Ok(LstmWeights {
             input: self.input,
             hidden: self.hidden,
@@ -106,9 +162,10 @@ impl Network {
             weight_ih: flat(&self.weight_ih)?,
             weight_hh: flat(&self.weight_hh)?,
             bias_ih: flat(&self.bias)?,
-            bias_hh: vec![0.0; 4 * self.hidden],
+            bias_hh: zeros,
             output_weight: flat(&self.output_weight)?,
             output_bias: flat(&self.output_bias)?,
+            reverse,
         })
     }
 
@@ -127,38 +184,82 @@ impl Network {
         self.classes
     }
 
-    /// The parameters, in [`PARAMETER_NAMES`] order.
-    pub fn parameters(&self) -> [&Var; 5] {
-        [
+    /// Whether a second LSTM reads the sequences backwards (an offline model).
+    pub fn is_bidirectional(&self) -> bool {
+        self.reverse.is_some()
+    }
+
+    /// Width of the layer the output reads (and dropout masks): H per direction.
+    pub fn output_width(&self) -> usize {
+        self.hidden * (1 + usize::from(self.is_bidirectional()))
+    }
+
+    /// The parameters, in [`Network::parameter_names`] order.
+    pub fn parameters(&self) -> Vec<&Var> {
+        let mut params = vec![
             &self.weight_ih,
             &self.weight_hh,
             &self.bias,
             &self.output_weight,
             &self.output_bias,
-        ]
+        ];
+        params.extend(self.reverse.iter().flatten());
+        params
+    }
+
+    /// The parameters' names, as stored in checkpoints.
+    pub fn parameter_names(&self) -> Vec<&'static str> {
+        parameter_names(self.is_bidirectional())
     }
 
     /// Logits `[T·B, C]` (row t·B + b is step t of sequence b) for time-major inputs
-    /// `x` `[T, B, F + 1]` whose last column is 1. `dropout`, if given, is a `[T·B, H]` mask
-    /// (0 or 1/(1 − p)) applied to the LSTM outputs before the linear layer, as the paper.
-    /// With `track = false` no autograd graph is built (validation).
+    /// `x` `[T, B, F + 1]` whose last column is 1; sequence b is `lengths[b]` steps long and
+    /// padded after that (the backward direction reads each from its own last step).
+    /// `dropout`, if given, is a `[T·B, W]` mask (0 or 1/(1 − p), W = [`Network::output_width`])
+    /// applied to the LSTM outputs before the linear layer, as the paper. With `track = false`
+    /// no autograd graph is built (validation).
     ///
     /// The recurrence runs as one fused operation ([`Recurrence`]); the input projection for all
     /// steps is one product before it.
-    pub fn forward(&self, x: &Tensor, dropout: Option<&Tensor>, track: bool) -> Result<Tensor> {
+    pub fn forward(
+        &self,
+        x: &Tensor,
+        lengths: &[usize],
+        dropout: Option<&Tensor>,
+        track: bool,
+    ) -> Result<Tensor> {
         let (steps, batch, width) = self.check_input(x)?;
-        let param = |v: &Var| param(v, track);
-        // [4H, F + 1]: the input weights with the bias as the weight of the constant-1 column.
-        let input_weight = Tensor::cat(
-            &[param(&self.weight_ih), param(&self.bias).unsqueeze(1)?],
-            1,
-        )?;
-        let pre = x
-            .reshape((steps * batch, width))?
-            .matmul(&input_weight.t()?)?;
-        let op = Recurrence::new(batch, self.hidden, track);
-        let hidden = pre.contiguous()?.apply_op2(&param(&self.weight_hh), op)?;
+        let rows = x.reshape((steps * batch, width))?;
+        let forward = [&self.weight_ih, &self.weight_hh, &self.bias];
+        let mut hidden = self.direction(&rows, batch, forward, track)?;
+        if let Some(reverse) = &self.reverse {
+            // Row t·B + b ↔ row (L_b − 1 − t)·B + b within each sequence: the same
+            // permutation reverses the inputs and puts the outputs back in order.
+            let order = reversal(steps, lengths)?;
+            let reversed = self.direction(
+                &rows.index_select(&order, 0)?,
+                batch,
+                reverse.each_ref(),
+                track,
+            )?;
+            hidden = Tensor::cat(&[hidden, reversed.index_select(&order, 0)?], 1)?;
+        }
         self.output(&hidden, dropout, track)
+    }
+
+    /// One direction's hidden states `[T·B, H]` for input rows `[T·B, F + 1]`.
+    fn direction(
+        &self,
+        rows: &Tensor,
+        batch: usize,
+        [ih, hh, bias]: [&Var; 3],
+        track: bool,
+    ) -> Result<Tensor> {
+        // [4H, F + 1]: the input weights with the bias as the weight of the constant-1 column.
+        let input_weight = Tensor::cat(&[param(ih, track), param(bias, track).unsqueeze(1)?], 1)?;
+        let pre = rows.matmul(&input_weight.t()?)?;
+        let op = Recurrence::new(batch, self.hidden, track);
+        pre.contiguous()?.apply_op2(&param(hh, track), op)
     }
 
     /// The same network in plain candle autograd, one operation at a time: much slower, kept as
@@ -170,6 +271,9 @@ impl Network {
         track: bool,
     ) -> Result<Tensor> {
         let (steps, batch, _) = self.check_input(x)?;
+        if self.is_bidirectional() {
+            candle_core::bail!("the op-by-op reference is unidirectional");
+        }
         let param = |v: &Var| param(v, track);
         // [F + 1 + H, 4H]: rows for the input, the constant 1, and the hidden state.
         let gates_weight = Tensor::cat(
@@ -215,6 +319,29 @@ impl Network {
             .matmul(&param(&self.output_weight, track).t()?)?
             .broadcast_add(&param(&self.output_bias, track))
     }
+}
+
+/// The checkpoint names of a network's parameters.
+pub fn parameter_names(bidirectional: bool) -> Vec<&'static str> {
+    let mut names = PARAMETER_NAMES.to_vec();
+    if bidirectional {
+        names.extend(REVERSE_PARAMETER_NAMES);
+    }
+    names
+}
+
+/// The row order `[T·B]` that reverses each sequence of a time-major batch in place, its
+/// padding left where it is.
+fn reversal(steps: usize, lengths: &[usize]) -> Result<Tensor> {
+    let batch = lengths.len();
+    let mut order = Vec::with_capacity(steps * batch);
+    for t in 0..steps {
+        for (b, &len) in lengths.iter().enumerate() {
+            let source = if t < len { len - 1 - t } else { t };
+            order.push((source * batch + b) as u32);
+        }
+    }
+    Tensor::from_vec(order, steps * batch, &Device::Cpu)
 }
 
 /// A parameter as a graph input (`track`) or as a constant.
@@ -278,7 +405,7 @@ mod tests {
     fn fused_recurrence_matches_reference_autograd() {
         let (steps, batch, f, h, c) = (40, 3, 5, 16, 12);
         let mut rng = Rng::new(2);
-        let net = Network::init(f, h, c, &mut rng).unwrap();
+        let net = Network::init(f, h, c, false, &mut rng).unwrap();
         let x: Vec<f32> = (0..steps * batch * (f + 1))
             .map(|i| {
                 if i % (f + 1) == f {
@@ -299,7 +426,8 @@ mod tests {
         }
         let weights = Tensor::from_vec(weights, (steps * batch, c), &Device::Cpu).unwrap();
 
-        let fused = net.forward(&x, Some(&mask), true).unwrap();
+        let lengths = [steps; 3];
+        let fused = net.forward(&x, &lengths, Some(&mask), true).unwrap();
         let reference = net.forward_reference(&x, Some(&mask), true).unwrap();
         let flat = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
         close(&flat(&fused), &flat(&reference), "logits");
@@ -316,7 +444,7 @@ mod tests {
             let b = flat(g2.get(var.as_tensor()).unwrap());
             close(&a, &b, name);
         }
-        let untracked = net.forward(&x, Some(&mask), false).unwrap();
+        let untracked = net.forward(&x, &lengths, Some(&mask), false).unwrap();
         assert_eq!(flat(&untracked), flat(&fused));
     }
 

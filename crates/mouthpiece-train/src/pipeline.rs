@@ -226,6 +226,13 @@ fn effective_recipe(
             ));
         }
         recipe.hidden = hidden;
+        if recipe.bidirectional != model.is_offline() {
+            observer.info(&format!(
+                "--init: keeping the model's direction(s) (bidirectional: {})",
+                model.is_offline()
+            ));
+        }
+        recipe.bidirectional = model.is_offline();
     }
     recipe.validate()?;
     if recipe.shift > TAIL_FRAMES {
@@ -315,6 +322,7 @@ fn initial_state(
             norm.mean.len(),
             recipe.hidden,
             job.outputs.classes(),
+            recipe.bidirectional,
             &mut Rng::derive(job.seed, "init", 0),
         )?,
     };

@@ -49,6 +49,10 @@ pub struct Recipe {
     /// probabilities) added to the training loss (0: the visemes' alone, the paper).
     #[serde(default)]
     pub mouth_class_loss: f32,
+    /// A second LSTM reads each sequence backwards (an offline model for `sync`: it needs the
+    /// whole recording, so it has no latency to speak of and the engine cannot stream it).
+    #[serde(default)]
+    pub bidirectional: bool,
 }
 
 fn constant_rate() -> f64 {
@@ -56,7 +60,7 @@ fn constant_rate() -> f64 {
 }
 
 /// The recipes `--recipe` accepts.
-pub const RECIPE_NAMES: [&str; 2] = ["paper", "default"];
+pub const RECIPE_NAMES: [&str; 3] = ["paper", "default", "offline"];
 
 impl Recipe {
     /// The paper's recipe ("Training"): hidden 200, d = 6, Adam with learning rate 0.001,
@@ -80,6 +84,7 @@ impl Recipe {
             weight_average: None,
             label_smoothing: 0.0,
             mouth_class_loss: 0.0,
+            bidirectional: false,
         }
     }
 
@@ -111,11 +116,25 @@ impl Recipe {
         }
     }
 
+    /// The offline model for files (`sync`, `rhubarb`): the default recipe with a second,
+    /// backward LSTM and no temporal shift (the backward direction sees the future), trained on
+    /// 500 ms pieces so that each piece's backward pass has some future to read.
+    pub fn offline() -> Self {
+        Recipe {
+            name: "offline".into(),
+            shift: 0,
+            bidirectional: true,
+            chunk_steps: Some(50),
+            ..Recipe::default_recipe()
+        }
+    }
+
     /// The recipe called `name`.
     pub fn named(name: &str) -> Option<Self> {
         match name {
             "paper" => Some(Recipe::paper()),
             "default" => Some(Recipe::default_recipe()),
+            "offline" => Some(Recipe::offline()),
             _ => None,
         }
     }

@@ -279,11 +279,11 @@ fn train_batch(
     let net = &state.network;
     let mask = dropout_mask(
         batch.steps * batch.size,
-        net.hidden_size(),
+        net.output_width(),
         recipe.dropout,
         rng,
     )?;
-    let logits = net.forward(&batch.inputs, mask.as_ref(), true)?;
+    let logits = net.forward(&batch.inputs, &batch.lengths, mask.as_ref(), true)?;
     let mut loss = weighted_cross_entropy(&logits, &batch.loss_weights)?;
     if recipe.mouth_class_loss > 0.0 {
         let class_loss = mouth_class_cross_entropy(&logits, &batch.loss_weights)?;
@@ -292,7 +292,7 @@ fn train_batch(
     let grads = loss.backward()?;
     let params = net.parameters();
     let mut grad_vecs = Vec::with_capacity(params.len());
-    for var in params {
+    for var in &params {
         let g = match grads.get(var.as_tensor()) {
             Some(g) => g.flatten_all()?.to_vec1::<f32>()?,
             None => vec![0.0; var.elem_count()],
@@ -318,7 +318,7 @@ fn train_batch(
     Ok((loss.to_scalar::<f32>()? as f64, correct))
 }
 
-/// The inverted-dropout mask `[rows, hidden]`: each value 0 with probability p, else 1/(1 − p).
+/// The inverted-dropout mask `[rows, width]`: each value 0 with probability p, else 1/(1 − p).
 fn dropout_mask(rows: usize, hidden: usize, p: f32, rng: &mut Rng) -> Result<Option<Tensor>> {
     if p <= 0.0 {
         return Ok(None);
@@ -340,7 +340,7 @@ pub fn evaluate(
     let (mut loss_sum, mut correct, mut scored) = (0.0, 0usize, 0usize);
     for members in plan_eval(segs, EVAL_BATCH) {
         let batch = build_batch(data, segs, &members, shift, net.classes(), 0.0)?;
-        let logits = net.forward(&batch.inputs, None, false)?;
+        let logits = net.forward(&batch.inputs, &batch.lengths, None, false)?;
         let loss = weighted_cross_entropy(&logits, &batch.loss_weights)?.to_scalar::<f32>()?;
         loss_sum += f64::from(loss) * batch.scored as f64;
         let values = logits.flatten_all()?.to_vec1::<f32>()?;

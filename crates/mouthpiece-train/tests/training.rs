@@ -2,7 +2,7 @@
 //! and the gradients are those of the loss.
 
 use mouthpiece_core::NUM_VISEMES;
-use mouthpiece_train::batch::{build_batch, segments};
+use mouthpiece_train::batch::{build_batch, Segment};
 use mouthpiece_train::checkpoint::{self, RunIdentity};
 use mouthpiece_train::dataset::TAIL_FRAMES;
 use mouthpiece_train::export::export_model;
@@ -66,6 +66,7 @@ fn tiny_recipe() -> Recipe {
         weight_average: None,
         label_smoothing: 0.0,
         mouth_class_loss: 0.0,
+        bidirectional: false,
     }
 }
 
@@ -74,6 +75,7 @@ fn fresh_state(recipe: &Recipe, seed: u64, train_set: &Dataset) -> TrainState {
         F,
         recipe.hidden,
         NUM_VISEMES,
+        recipe.bidirectional,
         &mut Rng::derive(seed, "init", 0),
     )
     .unwrap();
@@ -293,26 +295,61 @@ fn early_stopping_keeps_the_best_epoch() {
 
 #[test]
 fn gradients_match_finite_differences() {
-    let recipe = Recipe {
-        hidden: 3,
-        shift: 1,
-        ..tiny_recipe()
-    };
+    check_gradients(false, &[(0, 5), (0, 40), (1, 7), (2, 2), (2, 9), (3, 13)]);
+}
+
+/// The backward direction's gradients too, on a batch whose sequences have different lengths
+/// (each is reversed within its own length).
+#[test]
+fn bidirectional_gradients_match_finite_differences() {
+    check_gradients(
+        true,
+        &[
+            (0, 5),
+            (1, 7),
+            (3, 13),
+            (3, 40),
+            (5, 5),
+            (5, 61),
+            (6, 7),
+            (7, 2),
+            (7, 9),
+        ],
+    );
+}
+
+fn check_gradients(bidirectional: bool, picks: &[(usize, usize)]) {
+    let shift = usize::from(!bidirectional);
     let data = generated(2, 9);
-    let segs: Vec<_> = segments(&data, Some(12)).into_iter().take(2).collect();
-    let batch = build_batch(&data, &segs, &[0, 1], recipe.shift, NUM_VISEMES, 0.0).unwrap();
-    let weights = Network::init(F, 3, NUM_VISEMES, &mut Rng::new(4))
+    let segs = [
+        Segment {
+            utt: 0,
+            first: 0,
+            len: 12,
+        },
+        Segment {
+            utt: 1,
+            first: 5,
+            len: 7,
+        },
+    ];
+    let batch = build_batch(&data, &segs, &[0, 1], shift, NUM_VISEMES, 0.0).unwrap();
+    let weights = Network::init(F, 3, NUM_VISEMES, bidirectional, &mut Rng::new(4))
         .unwrap()
         .to_weights()
         .unwrap();
     let loss_of = |w: &mouthpiece_core::model::LstmWeights| -> f64 {
         let net = Network::from_weights(w).unwrap();
-        let logits = net.forward(&batch.inputs, None, false).unwrap();
+        let logits = net
+            .forward(&batch.inputs, &batch.lengths, None, false)
+            .unwrap();
         let loss = weighted_cross_entropy(&logits, &batch.loss_weights).unwrap();
         f64::from(loss.to_scalar::<f32>().unwrap())
     };
     let net = Network::from_weights(&weights).unwrap();
-    let logits = net.forward(&batch.inputs, None, true).unwrap();
+    let logits = net
+        .forward(&batch.inputs, &batch.lengths, None, true)
+        .unwrap();
     let grads = weighted_cross_entropy(&logits, &batch.loss_weights)
         .unwrap()
         .backward()
@@ -327,8 +364,7 @@ fn gradients_match_finite_differences() {
             .unwrap()
     };
     let eps = 1e-2f32;
-    // Check some weights of weight_ih (0) and weight_hh (1), the bias (2) and the output (3).
-    for (param, index) in [(0, 5), (0, 40), (1, 7), (2, 2), (2, 9), (3, 13)] {
+    for &(param, index) in picks {
         let mut plus = weights.clone();
         let mut minus = weights.clone();
         *pick(&mut plus, param, index) += eps;
@@ -342,12 +378,16 @@ fn gradients_match_finite_differences() {
     }
 }
 
-/// Weight `index` of parameter `param` (0 weight_ih, 1 weight_hh, 2 bias, 3 output weight).
+/// Weight `index` of parameter `param`, in `Network::parameters` order (0 weight_ih,
+/// 1 weight_hh, 2 bias, 3 output weight; 5–7 the backward direction's weight_ih, weight_hh, bias).
 fn pick(w: &mut mouthpiece_core::model::LstmWeights, param: usize, index: usize) -> &mut f32 {
     match param {
         0 => &mut w.weight_ih[index],
         1 => &mut w.weight_hh[index],
         2 => &mut w.bias_ih[index],
+        5 => &mut w.reverse.as_mut().unwrap().weight_ih[index],
+        6 => &mut w.reverse.as_mut().unwrap().weight_hh[index],
+        7 => &mut w.reverse.as_mut().unwrap().bias_ih[index],
         _ => &mut w.output_weight[index],
     }
 }

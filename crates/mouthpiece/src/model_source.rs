@@ -11,6 +11,12 @@ pub fn load_model(path: Option<&Path>) -> Result<Model> {
     Ok(mouthpiece_sync::load_model(path)?)
 }
 
+/// Loads the model for files (`sync`, `rhubarb`): `path`, or the built-in offline model unless
+/// `live` asks for the live one ([`mouthpiece_sync::load_file_model`]).
+pub fn load_file_model(path: Option<&Path>, live: bool) -> Result<Model> {
+    Ok(mouthpiece_sync::load_file_model(path, live)?)
+}
+
 /// Loads the phone model `path` (transcript mode), or the built-in one when `path` is `None`.
 pub fn load_phone_model(path: Option<&Path>) -> Result<Model> {
     Ok(mouthpiece_sync::load_phone_model(path)?)

@@ -4,7 +4,10 @@ use std::collections::HashMap;
 
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
-use super::{LstmWeights, Model, ModelMetadata, ModelOutputs, MODEL_FORMAT, MODEL_FORMAT_VERSION};
+use super::{
+    DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs, MODEL_FORMAT,
+    MODEL_FORMAT_VERSION,
+};
 
 const METADATA_KEY: &str = "mouthpiece";
 
@@ -60,17 +63,6 @@ pub enum ModelError {
     Inconsistent(String),
 }
 
-const TENSORS: [&str; 8] = [
-    "norm.mean",
-    "norm.std",
-    "lstm.weight_ih",
-    "lstm.weight_hh",
-    "lstm.bias_ih",
-    "lstm.bias_hh",
-    "output.weight",
-    "output.bias",
-];
-
 impl Model {
     /// Parses a model file's bytes.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, ModelError> {
@@ -87,16 +79,31 @@ impl Model {
         let outputs = check_outputs(&metadata)?;
         let (f, h, c) = (metadata.features.dim(), metadata.hidden, outputs.classes());
         let read = |name: &str, shape: &[usize]| read_tensor(&tensors, name, shape);
+        let directions = 1 + usize::from(metadata.bidirectional);
+        let direction = |prefix: &str| -> Result<DirectionWeights, ModelError> {
+            Ok(DirectionWeights {
+                weight_ih: read(&format!("{prefix}.weight_ih"), &[4 * h, f])?,
+                weight_hh: read(&format!("{prefix}.weight_hh"), &[4 * h, h])?,
+                bias_ih: read(&format!("{prefix}.bias_ih"), &[4 * h])?,
+                bias_hh: read(&format!("{prefix}.bias_hh"), &[4 * h])?,
+            })
+        };
+        let forward = direction("lstm")?;
+        let reverse = match metadata.bidirectional {
+            true => Some(direction("lstm_reverse")?),
+            false => None,
+        };
         let weights = LstmWeights {
             input: f,
             hidden: h,
             classes: c,
-            weight_ih: read("lstm.weight_ih", &[4 * h, f])?,
-            weight_hh: read("lstm.weight_hh", &[4 * h, h])?,
-            bias_ih: read("lstm.bias_ih", &[4 * h])?,
-            bias_hh: read("lstm.bias_hh", &[4 * h])?,
-            output_weight: read("output.weight", &[c, h])?,
+            weight_ih: forward.weight_ih,
+            weight_hh: forward.weight_hh,
+            bias_ih: forward.bias_ih,
+            bias_hh: forward.bias_hh,
+            output_weight: read("output.weight", &[c, directions * h])?,
             output_bias: read("output.bias", &[c])?,
+            reverse,
         };
         let norm_mean = read("norm.mean", &[f])?;
         let norm_std = read("norm.std", &[f])?;
@@ -105,19 +112,8 @@ impl Model {
 
     /// Serialises the model to safetensors bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let w = &self.weights;
-        let (f, h, c) = (w.input, w.hidden, w.classes);
-        let parts: [(&str, &[f32], Vec<usize>); 8] = [
-            (TENSORS[0], &self.norm_mean, vec![f]),
-            (TENSORS[1], &self.norm_std, vec![f]),
-            (TENSORS[2], &w.weight_ih, vec![4 * h, f]),
-            (TENSORS[3], &w.weight_hh, vec![4 * h, h]),
-            (TENSORS[4], &w.bias_ih, vec![4 * h]),
-            (TENSORS[5], &w.bias_hh, vec![4 * h]),
-            (TENSORS[6], &w.output_weight, vec![c, h]),
-            (TENSORS[7], &w.output_bias, vec![c]),
-        ];
-        let bytes: Vec<(&str, Vec<u8>, Vec<usize>)> = parts
+        let bytes: Vec<(&str, Vec<u8>, Vec<usize>)> = self
+            .tensors()
             .into_iter()
             .map(|(name, data, shape)| {
                 (
@@ -154,6 +150,13 @@ impl Model {
                 m.features.dim(),
                 m.hidden,
                 classes
+            )));
+        }
+        if m.bidirectional != w.reverse.is_some() {
+            return Err(ModelError::Inconsistent(format!(
+                "metadata says bidirectional: {}, the weights have {} direction(s)",
+                m.bidirectional,
+                w.directions()
             )));
         }
         check_lengths(self)?;
@@ -201,20 +204,40 @@ fn check_outputs(m: &ModelMetadata) -> Result<ModelOutputs, ModelError> {
     Ok(outputs)
 }
 
+impl Model {
+    /// The file's tensors: name, values and shape (the shape the metadata implies).
+    fn tensors(&self) -> Vec<(&'static str, &[f32], Vec<usize>)> {
+        let w = &self.weights;
+        let (f, h, c) = (w.input, w.hidden, w.classes);
+        let mut parts = vec![
+            ("norm.mean", &self.norm_mean[..], vec![f]),
+            ("norm.std", &self.norm_std, vec![f]),
+            ("lstm.weight_ih", &w.weight_ih, vec![4 * h, f]),
+            ("lstm.weight_hh", &w.weight_hh, vec![4 * h, h]),
+            ("lstm.bias_ih", &w.bias_ih, vec![4 * h]),
+            ("lstm.bias_hh", &w.bias_hh, vec![4 * h]),
+            (
+                "output.weight",
+                &w.output_weight,
+                vec![c, w.directions() * h],
+            ),
+            ("output.bias", &w.output_bias, vec![c]),
+        ];
+        if let Some(r) = &w.reverse {
+            parts.extend([
+                ("lstm_reverse.weight_ih", &r.weight_ih[..], vec![4 * h, f]),
+                ("lstm_reverse.weight_hh", &r.weight_hh, vec![4 * h, h]),
+                ("lstm_reverse.bias_ih", &r.bias_ih, vec![4 * h]),
+                ("lstm_reverse.bias_hh", &r.bias_hh, vec![4 * h]),
+            ]);
+        }
+        parts
+    }
+}
+
 fn check_lengths(model: &Model) -> Result<(), ModelError> {
-    let w = &model.weights;
-    let (f, h, c) = (w.input, w.hidden, w.classes);
-    let parts: [(&str, &[f32], usize); 8] = [
-        (TENSORS[0], &model.norm_mean, f),
-        (TENSORS[1], &model.norm_std, f),
-        (TENSORS[2], &w.weight_ih, 4 * h * f),
-        (TENSORS[3], &w.weight_hh, 4 * h * h),
-        (TENSORS[4], &w.bias_ih, 4 * h),
-        (TENSORS[5], &w.bias_hh, 4 * h),
-        (TENSORS[6], &w.output_weight, c * h),
-        (TENSORS[7], &w.output_bias, c),
-    ];
-    for (name, data, len) in parts {
+    for (name, data, shape) in model.tensors() {
+        let len: usize = shape.iter().product();
         if data.len() != len {
             return Err(ModelError::Inconsistent(format!(
                 "tensor `{name}` has {} values, expected {len}",
@@ -293,6 +316,31 @@ mod tests {
         assert_eq!(back.metadata(), model.metadata());
         assert_eq!(back.weights(), model.weights());
         assert_eq!(back.norm_std(), model.norm_std());
+    }
+
+    #[test]
+    fn bidirectional_models_round_trip_and_say_so() {
+        let model = Model::seeded_offline(16, 3);
+        let bytes = model.to_bytes();
+        let back = Model::from_bytes(&bytes).unwrap();
+        assert!(back.is_offline());
+        assert_eq!(back.weights(), model.weights());
+        // Unidirectional files do not mention the field, so older files read the same.
+        assert!(
+            !String::from_utf8_lossy(&Model::seeded(16, 6, 3).to_bytes()).contains("bidirectional")
+        );
+        // A file that claims two directions but lacks the second is refused by name.
+        let mut meta = Model::seeded(16, 0, 3).metadata().clone();
+        meta.bidirectional = true;
+        let seeded = Model::seeded(16, 0, 3);
+        let err = Model::new(
+            meta,
+            seeded.norm_mean().to_vec(),
+            seeded.norm_std().to_vec(),
+            seeded.weights().clone(),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("bidirectional"), "{err}");
     }
 
     #[test]

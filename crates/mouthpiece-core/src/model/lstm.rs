@@ -1,4 +1,5 @@
-//! Single-layer unidirectional LSTM inference, one 10 ms step at a time, without allocation.
+//! Single-layer LSTM inference: unidirectional, one 10 ms step at a time without allocation (the
+//! engine's), or bidirectional over a whole recording ([`Lstm::run`]; offline models).
 //!
 //! Weights follow PyTorch's `nn.LSTM` layout (gates in the order input, forget, cell, output), so
 //! models trained elsewhere can be imported unchanged. At load time the input and recurrent
@@ -24,10 +25,27 @@ pub struct LstmWeights {
     pub bias_ih: Vec<f32>,
     /// `[4H]`.
     pub bias_hh: Vec<f32>,
-    /// `[C, H]`, row-major.
+    /// `[C, H]`, row-major; `[C, 2H]` for a bidirectional model, whose output layer reads the
+    /// forward hidden state followed by the reverse one.
     pub output_weight: Vec<f32>,
     /// `[C]`.
     pub output_bias: Vec<f32>,
+    /// The second direction of a bidirectional model, run from the end of the recording to its
+    /// start; `None` for the engine's unidirectional models.
+    pub reverse: Option<DirectionWeights>,
+}
+
+/// The recurrent weights of one direction, in the same layout as [`LstmWeights`]'.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DirectionWeights {
+    /// `[4H, F]`, row-major.
+    pub weight_ih: Vec<f32>,
+    /// `[4H, H]`, row-major.
+    pub weight_hh: Vec<f32>,
+    /// `[4H]`.
+    pub bias_ih: Vec<f32>,
+    /// `[4H]`.
+    pub bias_hh: Vec<f32>,
 }
 
 impl LstmWeights {
@@ -51,6 +69,38 @@ impl LstmWeights {
             bias_hh: draw(4 * hidden),
             output_weight: draw(classes * hidden),
             output_bias: draw(classes),
+            reverse: None,
+        }
+    }
+
+    /// A bidirectional network with deterministic small random weights.
+    pub fn seeded_bidirectional(input: usize, hidden: usize, classes: usize, seed: u64) -> Self {
+        let forward = Self::seeded(input, hidden, classes, seed);
+        let other = Self::seeded(input, hidden, 2 * classes, seed ^ 0x5EED);
+        LstmWeights {
+            output_weight: other.output_weight,
+            reverse: Some(DirectionWeights {
+                weight_ih: other.weight_ih,
+                weight_hh: other.weight_hh,
+                bias_ih: other.bias_ih,
+                bias_hh: other.bias_hh,
+            }),
+            ..forward
+        }
+    }
+
+    /// Directions: 1, or 2 for a bidirectional network.
+    pub fn directions(&self) -> usize {
+        1 + usize::from(self.reverse.is_some())
+    }
+
+    /// The forward direction's recurrent weights.
+    fn forward_direction(&self) -> DirectionWeights {
+        DirectionWeights {
+            weight_ih: self.weight_ih.clone(),
+            weight_hh: self.weight_hh.clone(),
+            bias_ih: self.bias_ih.clone(),
+            bias_hh: self.bias_hh.clone(),
         }
     }
 }
@@ -78,11 +128,20 @@ pub struct Lstm {
     input: usize,
     hidden: usize,
     classes: usize,
+    forward: Cell,
+    reverse: Option<Cell>,
+    output_weight: Vec<f32>,
+    output_bias: Vec<f32>,
+}
+
+/// One direction's recurrence, fused.
+#[derive(Debug, Clone)]
+struct Cell {
+    input: usize,
+    hidden: usize,
     /// `[F + H, 4H]`: row c holds the weights of input `[x; h][c]` for every gate unit.
     gates_weight_t: Vec<f32>,
     gates_bias: Vec<f32>,
-    output_weight: Vec<f32>,
-    output_bias: Vec<f32>,
 }
 
 /// The recurrent state of one stream plus its scratch buffers.
@@ -97,7 +156,89 @@ pub struct LstmState {
 impl Lstm {
     /// An LSTM with these weights.
     pub fn new(w: &LstmWeights) -> Self {
-        let (f, h) = (w.input, w.hidden);
+        Lstm {
+            input: w.input,
+            hidden: w.hidden,
+            classes: w.classes,
+            forward: Cell::new(w.input, w.hidden, &w.forward_direction()),
+            reverse: w.reverse.as_ref().map(|r| Cell::new(w.input, w.hidden, r)),
+            output_weight: w.output_weight.clone(),
+            output_bias: w.output_bias.clone(),
+        }
+    }
+
+    /// Input dimension.
+    pub fn input_size(&self) -> usize {
+        self.input
+    }
+
+    /// Hidden units (of each direction).
+    pub fn hidden_size(&self) -> usize {
+        self.hidden
+    }
+
+    /// Output classes.
+    pub fn classes(&self) -> usize {
+        self.classes
+    }
+
+    /// Whether the network also reads the recording backwards (an offline model: it cannot
+    /// [`step`](Lstm::step)).
+    pub fn is_bidirectional(&self) -> bool {
+        self.reverse.is_some()
+    }
+
+    /// A zero state (the state at the start of a stream).
+    pub fn new_state(&self) -> LstmState {
+        self.forward.new_state()
+    }
+
+    /// Advances `state` by one input frame `x` and writes the output logits. Unidirectional
+    /// networks only (the engine refuses bidirectional models).
+    pub fn step(&self, state: &mut LstmState, x: &[f32], logits: &mut [f32]) {
+        debug_assert!(self.reverse.is_none(), "a bidirectional LSTM cannot stream");
+        let hidden = self.forward.advance(state, x);
+        for (out, (row, b)) in logits.iter_mut().zip(
+            self.output_weight
+                .chunks_exact(self.hidden)
+                .zip(&self.output_bias),
+        ) {
+            *out = dot(row, hidden) + b;
+        }
+    }
+
+    /// The logits of every frame of `frames` (`T × F`, row-major), `T × C`: the forward
+    /// direction from the first frame, the reverse one (if any) from the last, each from a zero
+    /// state. For a unidirectional network this equals [`step`](Lstm::step) frame by frame.
+    pub fn run(&self, frames: &[f32]) -> Vec<f32> {
+        let h = self.hidden;
+        let steps = frames.len() / self.input;
+        let forward = self.forward.run(frames.chunks_exact(self.input));
+        let reverse = self
+            .reverse
+            .as_ref()
+            .map(|cell| cell.run(frames.chunks_exact(self.input).rev()));
+        let width = h * (1 + usize::from(reverse.is_some()));
+        let mut logits = vec![0.0; steps * self.classes];
+        for (t, out) in logits.chunks_exact_mut(self.classes).enumerate() {
+            let rows = self
+                .output_weight
+                .chunks_exact(width)
+                .zip(&self.output_bias);
+            for (o, (row, b)) in out.iter_mut().zip(rows) {
+                *o = dot(&row[..h], &forward[t * h..(t + 1) * h]) + b;
+                if let Some(reverse) = &reverse {
+                    let r = steps - 1 - t;
+                    *o += dot(&row[h..], &reverse[r * h..(r + 1) * h]);
+                }
+            }
+        }
+        logits
+    }
+}
+
+impl Cell {
+    fn new(f: usize, h: usize, w: &DirectionWeights) -> Self {
         let mut gates_weight_t = vec![0.0; (f + h) * 4 * h];
         for row in 0..4 * h {
             for c in 0..f {
@@ -113,34 +254,15 @@ impl Lstm {
             .zip(&w.bias_hh)
             .map(|(a, b)| a + b)
             .collect();
-        Lstm {
+        Cell {
             input: f,
             hidden: h,
-            classes: w.classes,
             gates_weight_t,
             gates_bias,
-            output_weight: w.output_weight.clone(),
-            output_bias: w.output_bias.clone(),
         }
     }
 
-    /// Input dimension.
-    pub fn input_size(&self) -> usize {
-        self.input
-    }
-
-    /// Hidden units.
-    pub fn hidden_size(&self) -> usize {
-        self.hidden
-    }
-
-    /// Output classes.
-    pub fn classes(&self) -> usize {
-        self.classes
-    }
-
-    /// A zero state (the state at the start of a stream).
-    pub fn new_state(&self) -> LstmState {
+    fn new_state(&self) -> LstmState {
         LstmState {
             xh: vec![0.0; self.input + self.hidden],
             cell: vec![0.0; self.hidden],
@@ -148,8 +270,8 @@ impl Lstm {
         }
     }
 
-    /// Advances `state` by one input frame `x` and writes the output logits.
-    pub fn step(&self, state: &mut LstmState, x: &[f32], logits: &mut [f32]) {
+    /// One step; returns the new hidden state.
+    fn advance<'s>(&self, state: &'s mut LstmState, x: &[f32]) -> &'s [f32] {
         let (f, h) = (self.input, self.hidden);
         state.xh[..f].copy_from_slice(x);
         state.gates.copy_from_slice(&self.gates_bias);
@@ -163,12 +285,17 @@ impl Lstm {
             state.cell[j] = c;
             hidden[j] = sigmoid(o[j]) * tanh(c);
         }
-        for (out, (row, b)) in logits
-            .iter_mut()
-            .zip(self.output_weight.chunks_exact(h).zip(&self.output_bias))
-        {
-            *out = dot(row, hidden) + b;
+        hidden
+    }
+
+    /// The hidden states after each frame, in the order the frames come, concatenated.
+    fn run<'a>(&self, frames: impl Iterator<Item = &'a [f32]>) -> Vec<f32> {
+        let mut state = self.new_state();
+        let mut out = Vec::new();
+        for x in frames {
+            out.extend_from_slice(self.advance(&mut state, x));
         }
+        out
     }
 }
 
@@ -326,6 +453,94 @@ mod tests {
                 assert!((*a as f64 - b).abs() < 1e-5, "step {t}: {a} vs {b}");
             }
         }
+    }
+
+    /// The reference equations run over a whole sequence in each direction, concatenated.
+    fn reference_bidirectional(w: &LstmWeights, frames: &[Vec<f32>]) -> Vec<Vec<f64>> {
+        let n = w.hidden;
+        let directions = [
+            w.clone(),
+            LstmWeights {
+                weight_ih: w.reverse.clone().unwrap().weight_ih,
+                weight_hh: w.reverse.clone().unwrap().weight_hh,
+                bias_ih: w.reverse.clone().unwrap().bias_ih,
+                bias_hh: w.reverse.clone().unwrap().bias_hh,
+                classes: 0,
+                ..w.clone()
+            },
+        ];
+        let mut states = vec![vec![vec![0.0; n]; frames.len()]; 2];
+        for (d, dw) in directions.iter().enumerate() {
+            let (mut h, mut c) = (vec![0.0; n], vec![0.0; n]);
+            let order: Vec<usize> = match d {
+                0 => (0..frames.len()).collect(),
+                _ => (0..frames.len()).rev().collect(),
+            };
+            for t in order {
+                let dw = LstmWeights {
+                    classes: 0,
+                    ..dw.clone()
+                };
+                reference_step(&dw, &frames[t], &mut h, &mut c);
+                states[d][t] = h.clone();
+            }
+        }
+        (0..frames.len())
+            .map(|t| {
+                let hidden: Vec<f64> = states[0][t].iter().chain(&states[1][t]).copied().collect();
+                (0..w.classes)
+                    .map(|k| {
+                        let row = &w.output_weight[k * 2 * n..(k + 1) * 2 * n];
+                        w.output_bias[k] as f64
+                            + row
+                                .iter()
+                                .zip(&hidden)
+                                .map(|(a, b)| *a as f64 * b)
+                                .sum::<f64>()
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bidirectional_run_matches_reference_equations() {
+        let w = LstmWeights::seeded_bidirectional(6, 9, 5, 3);
+        let frames: Vec<Vec<f32>> = (0..30)
+            .map(|t| {
+                (0..6)
+                    .map(|k| ((t * 6 + k) as f32 * 0.61).cos() * 1.5)
+                    .collect()
+            })
+            .collect();
+        let flat: Vec<f32> = frames.concat();
+        let got = Lstm::new(&w).run(&flat);
+        let want = reference_bidirectional(&w, &frames);
+        for (t, row) in want.iter().enumerate() {
+            for (k, b) in row.iter().enumerate() {
+                let a = got[t * 5 + k] as f64;
+                assert!((a - b).abs() < 1e-5, "step {t} class {k}: {a} vs {b}");
+            }
+        }
+        // The reverse direction matters: the first step's logits change with the last frame.
+        let mut other = flat.clone();
+        other[29 * 6] += 1.0;
+        assert_ne!(Lstm::new(&w).run(&other)[..5], got[..5]);
+    }
+
+    #[test]
+    fn run_equals_stepping_for_a_unidirectional_lstm() {
+        let w = LstmWeights::seeded(6, 9, 5, 4);
+        let lstm = Lstm::new(&w);
+        let flat: Vec<f32> = (0..120).map(|i| (i as f32 * 0.23).sin()).collect();
+        let mut state = lstm.new_state();
+        let mut stepped = Vec::new();
+        let mut logits = vec![0.0; 5];
+        for x in flat.chunks_exact(6) {
+            lstm.step(&mut state, x, &mut logits);
+            stepped.extend_from_slice(&logits);
+        }
+        assert_eq!(lstm.run(&flat), stepped);
     }
 
     #[test]

@@ -10,8 +10,13 @@
 //! | `lstm.weight_ih` | `[4H, F]` | input weights, gates i, f, g, o (PyTorch order) |
 //! | `lstm.weight_hh` | `[4H, H]` | recurrent weights |
 //! | `lstm.bias_ih`, `lstm.bias_hh` | `[4H]` | biases |
-//! | `output.weight` | `[C, H]` | hidden state to output logits |
+//! | `output.weight` | `[C, H]` | hidden state to output logits (`[C, 2H]` if bidirectional) |
 //! | `output.bias` | `[C]` | |
+//! | `lstm_reverse.weight_ih`, `lstm_reverse.weight_hh`, `lstm_reverse.bias_ih`, `lstm_reverse.bias_hh` | as `lstm.*` | the backward direction, only in a bidirectional model |
+//!
+//! A *bidirectional* model (`bidirectional: true` in the metadata, shift 0) also reads each
+//! recording from its end: it needs the whole file, so it is an offline model for `sync`, which
+//! runs it through [`crate::posteriors`]; the streaming engine refuses it.
 //!
 //! A model's outputs are the 12 visemes (`viseme_set` `ch12`: the engine's models) or the 40
 //! phone classes of [`PHONE_CLASSES`] (`viseme_set` [`PHONE_SET_ID`]: the acoustic model of the
@@ -21,7 +26,7 @@ mod file;
 pub mod lstm;
 
 pub use file::ModelError;
-pub use lstm::{Lstm, LstmState, LstmWeights};
+pub use lstm::{DirectionWeights, Lstm, LstmState, LstmWeights};
 
 use serde::{Deserialize, Serialize};
 
@@ -91,6 +96,10 @@ pub struct ModelMetadata {
     /// Temporal shift d in 10 ms steps: after feature frame t the model outputs the viseme of
     /// step t − d (the paper: 6).
     pub shift: usize,
+    /// Whether the LSTM also runs backwards over the recording (an offline model); absent in
+    /// the files of unidirectional models.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub bidirectional: bool,
     /// Where the model came from: recipe, data, seed, licences of the data.
     #[serde(default)]
     pub provenance: serde_json::Map<String, serde_json::Value>,
@@ -112,6 +121,7 @@ impl ModelMetadata {
             visemes: outputs.names().iter().map(|n| n.to_string()).collect(),
             hidden,
             shift,
+            bidirectional: false,
             provenance: Default::default(),
         }
     }
@@ -176,6 +186,16 @@ impl Model {
         model
     }
 
+    /// A bidirectional (offline) 12-viseme model with seeded random weights, for tests.
+    pub fn seeded_offline(hidden: usize, seed: u64) -> Self {
+        let mut metadata = ModelMetadata::new(hidden, 0);
+        metadata.bidirectional = true;
+        let dim = metadata.features.dim();
+        let weights = LstmWeights::seeded_bidirectional(dim, hidden, NUM_VISEMES, seed);
+        Model::new(metadata, vec![0.0; dim], vec![1.0; dim], weights)
+            .expect("seeded model is valid by construction")
+    }
+
     /// Everything about the model but its tensors.
     pub fn metadata(&self) -> &ModelMetadata {
         &self.metadata
@@ -206,6 +226,12 @@ impl Model {
         self.metadata.shift
     }
 
+    /// Whether this is an offline (bidirectional) model, which needs the whole recording: the
+    /// streaming engine cannot run it; [`crate::sync_samples`] and [`crate::posteriors`] can.
+    pub fn is_offline(&self) -> bool {
+        self.metadata.bidirectional
+    }
+
     /// What the outputs are (validated when the model was built).
     pub fn outputs(&self) -> ModelOutputs {
         self.metadata
@@ -214,7 +240,8 @@ impl Model {
     }
 
     /// Algorithmic latency in milliseconds: feature lookahead + temporal shift + the 100 Hz
-    /// noise filter's lookahead (the paper: 33 + 60 + 30 ≈ 123 ms).
+    /// noise filter's lookahead (the paper: 33 + 60 + 30 ≈ 123 ms). Meaningless for an offline
+    /// model, which waits for the end of the recording.
     pub fn latency_ms(&self) -> f64 {
         let step_ms = self.step_ms();
         self.metadata.features.lookahead_ms()

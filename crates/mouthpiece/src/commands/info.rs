@@ -10,48 +10,62 @@ use clap::Args;
 use mouthpiece_core::filter::NOISE_FILTER_LOOKAHEAD;
 use serde_json::{Map, Value};
 
-use crate::model_source::{describe_source, load_model};
+use crate::model_source::{describe_source, load_file_model, load_model};
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
-    "mouthpiece info                      the built-in model: data, recipe, latency, licence",
+    "mouthpiece info                      the built-in live model: data, recipe, latency, licence",
+    "mouthpiece info --offline            the built-in offline model (the default of sync)",
     "mouthpiece info -m my.safetensors --json"
 ))]
 pub struct InfoArgs {
-    /// Model file (default: the built-in model).
+    /// Model file (default: the built-in live model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
+    /// The built-in offline model (what `sync` and `rhubarb` use unless told otherwise).
+    #[arg(long, conflicts_with = "model")]
+    offline: bool,
     /// Print everything as JSON, the provenance as the model file stores it.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(args: InfoArgs) -> Result<ExitCode> {
-    let model = load_model(args.model.as_deref())?;
+    let model = match args.offline {
+        true => load_file_model(None, false)?,
+        false => load_model(args.model.as_deref())?,
+    };
+    let source = match (args.offline, model.is_offline()) {
+        (true, true) => "built-in offline".to_string(),
+        (true, false) => "built-in (this build has no offline model)".to_string(),
+        (false, _) => describe_source(args.model.as_deref()),
+    };
     let meta = model.metadata();
     let features = &meta.features;
     let lookahead = features.lookahead_ms();
     let shift_ms = meta.shift as f64 * model.step_ms();
     let filter_ms = NOISE_FILTER_LOOKAHEAD as f64 * model.step_ms();
     if args.json {
-        let value = serde_json::json!({
-            "source": describe_source(args.model.as_deref()),
-            "metadata": meta,
-            "latency_ms": {
+        let latency = match model.is_offline() {
+            true => Value::Null,
+            false => serde_json::json!({
                 "total": model.latency_ms(),
                 "feature_lookahead": lookahead,
                 "temporal_shift": shift_ms,
                 "noise_filter": filter_ms,
-            },
+            }),
+        };
+        let value = serde_json::json!({
+            "source": source,
+            "kind": kind(model.is_offline()),
+            "metadata": meta,
+            "latency_ms": latency,
         });
         return print(&format!("{}\n", serde_json::to_string_pretty(&value)?));
     }
     let mut out = String::new();
-    writeln!(
-        out,
-        "model:        {}",
-        describe_source(args.model.as_deref())
-    )?;
+    writeln!(out, "model:        {source}")?;
+    writeln!(out, "kind:         {}", kind_line(model.is_offline()))?;
     writeln!(
         out,
         "format:       {} v{}",
@@ -65,7 +79,12 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
     )?;
     writeln!(
         out,
-        "network:      LSTM, {} inputs, {} hidden, shift d = {} steps",
+        "network:      {}LSTM, {} inputs, {} hidden, shift d = {} steps",
+        if meta.bidirectional {
+            "bidirectional "
+        } else {
+            ""
+        },
         features.dim(),
         meta.hidden,
         meta.shift
@@ -78,15 +97,40 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
         1000 * features.hop / features.sample_rate as usize,
         features.n_mfcc
     )?;
-    writeln!(
-        out,
-        "latency:      {:.1} ms algorithmic = {lookahead:.1} feature lookahead + {shift_ms:.1} \
-         temporal shift + {filter_ms:.1} noise filter",
-        model.latency_ms()
-    )?;
-    writeln!(out, "              (delay the audio by this much, plus processing and buffering, to keep lips in sync)")?;
+    if model.is_offline() {
+        writeln!(
+            out,
+            "latency:      none to speak of: it reads each whole file before the first frame"
+        )?;
+    } else {
+        writeln!(
+            out,
+            "latency:      {:.1} ms algorithmic = {lookahead:.1} feature lookahead + {shift_ms:.1} \
+             temporal shift + {filter_ms:.1} noise filter",
+            model.latency_ms()
+        )?;
+        writeln!(out, "              (delay the audio by this much, plus processing and buffering, to keep lips in sync)")?;
+    }
     write_provenance(&mut out, &meta.provenance)?;
     print(&out)
+}
+
+/// `live` or `offline`, as `--json` reports it.
+fn kind(offline: bool) -> &'static str {
+    if offline {
+        "offline"
+    } else {
+        "live"
+    }
+}
+
+/// What a model of this kind is for.
+fn kind_line(offline: bool) -> &'static str {
+    if offline {
+        "offline: reads whole files, both ways (sync and rhubarb by default); cannot stream"
+    } else {
+        "live: streams (live, sync --live-model, the Python and C streaming interfaces)"
+    }
 }
 
 /// The provenance as a summary: the data, the recipe, the training run, the licence. Fields

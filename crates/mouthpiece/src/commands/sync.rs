@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mouthpiece_core::{EngineConfig, Fps, LipSync, Model, Viseme, VisemeSet};
+use mouthpiece_core::{check_runnable, EngineConfig, Fps, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{stream_audio, stream_reader, AudioError, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use crate::exit::usage;
 use crate::fps::parse_fps;
-use crate::model_source::{load_model, load_phone_model};
+use crate::model_source::{load_file_model, load_phone_model};
 use crate::progress::progress_bar;
 use mouthpiece::transcript::{self, read_script};
 use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
@@ -52,9 +52,14 @@ pub struct SyncArgs {
     /// needs -f dat and a letter chart (--set rhubarb or toonboom).
     #[arg(long)]
     dat_preston_blair: bool,
-    /// Model file (default: the built-in model).
+    /// Model file (default: the built-in offline model, which reads each whole file; see
+    /// --live-model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
+    /// Use the built-in live model (the one `live` streams with, 122.5 ms of lookahead: the
+    /// cues equal `live --input FILE --fast`'s) instead of the offline one.
+    #[arg(long, conflicts_with = "model")]
+    live_model: bool,
     /// Output file (one input; `-` is standard output) or folder (created if missing; needed
     /// for several inputs or a folder, whose tree it mirrors).
     #[arg(short = 'o', long)]
@@ -123,7 +128,7 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     check_transcript_inputs(&args, &inputs)?;
     let targets = plan_targets(&args, format, inputs)?;
     let jobs = plan_transcripts(&args, targets)?;
-    let model = load_model(args.model.as_deref())?;
+    let model = load_file_model(args.model.as_deref(), args.live_model)?;
     let phone_model = match args.dialog.is_some() || args.dialog_auto {
         true => Some(load_phone_model(args.phone_model.as_deref())?),
         false => None,
@@ -140,7 +145,7 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
     // A model the engine cannot run fails once, before any file is decoded.
-    LipSync::new(&model, engine)?;
+    check_runnable(&model, engine)?;
     let started = Instant::now();
     let progress = progress_bar(jobs.len(), args.quiet);
     let audio_seconds = AtomicUsize::new(0);

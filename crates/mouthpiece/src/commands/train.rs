@@ -31,7 +31,7 @@ pub struct TrainArgs {
     /// The model file to write (safetensors). Its checkpoint goes beside it (NAME.ckpt.*).
     #[arg(short = 'o', long)]
     output: PathBuf,
-    /// Training recipe: paper (Aneja & Li's) or default.
+    /// Training recipe: paper (Aneja & Li's), default (the live model) or offline (the bidirectional model for files).
     #[arg(long, default_value = "default", value_parser = RECIPE_NAMES)]
     recipe: String,
     /// Validation corpus (repeatable). Without it, validation is --val-speakers of the training

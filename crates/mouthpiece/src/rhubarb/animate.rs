@@ -5,7 +5,10 @@ use std::time::{Duration, Instant};
 
 use mouthpiece_align::Script;
 use mouthpiece_core::fps::supported_fps_list;
-use mouthpiece_core::{EngineConfig, EngineError, Fps, LipSync, Model, Viseme, VisemeEvent};
+use mouthpiece_core::{
+    check_runnable, sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme,
+    VisemeEvent,
+};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 
@@ -20,27 +23,60 @@ const MIN_REPORTED_SPAN: Duration = Duration::from_millis(1500);
 
 /// The engine at the DAT frame rate when writing DAT (as `mouthpiece sync --fps` does), if it
 /// runs at that rate; otherwise at 24 fps, which is what the other formats get.
-fn engine(
+fn engine_config(
     settings: &Settings,
     dat_fps: Fps,
     model: &Model,
     log: &mut Logger,
-) -> Result<LipSync, String> {
+) -> Result<EngineConfig, String> {
     let config = |fps| EngineConfig {
         fps,
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
     if settings.format == CueFormat::Dat && dat_fps != Fps::from(24) {
-        match LipSync::new(model, config(dat_fps)) {
+        match check_runnable(model, config(dat_fps)) {
             Err(EngineError::Fps(fps)) => log.warn(format!(
                 "the engine animates at {} fps; the {fps} fps DAT frames are taken from a 24 \
                  fps animation",
                 supported_fps_list()
             )),
-            made => return made.map_err(|e| e.to_string()),
+            checked => return checked.map(|()| config(dat_fps)).map_err(|e| e.to_string()),
         }
     }
-    LipSync::new(model, config(Fps::from(24))).map_err(|e| e.to_string())
+    let config = config(Fps::from(24));
+    check_runnable(model, config).map_err(|e| e.to_string())?;
+    Ok(config)
+}
+
+/// The viseme of every output frame, with progress: a live model streams the audio in
+/// hundredths so that each whole percent is reported as it is reached; an offline model reads
+/// it whole, then reports.
+fn animate_frames(
+    model: &Model,
+    config: EngineConfig,
+    samples: &[f32],
+    log: &mut Logger,
+    pace: Option<Instant>,
+) -> Result<Vec<Viseme>, String> {
+    if model.is_offline() {
+        let events = sync_samples(model, config, samples).map_err(|e| e.to_string())?;
+        (1..100).for_each(|percent| report(log, percent, pace));
+        return Ok(events.iter().map(|e| e.viseme).collect());
+    }
+    let mut engine = LipSync::new(model, config).map_err(|e| e.to_string())?;
+    let mut frames = Vec::new();
+    let mut on_event = |event: &VisemeEvent<'_>| frames.push(event.viseme);
+    let total = samples.len();
+    for percent in 1..=100usize {
+        let from = total * (percent - 1) / 100;
+        let to = total * percent / 100;
+        engine.push(&samples[from..to], &mut on_event);
+        if percent < 100 {
+            report(log, percent as u32, pace);
+        }
+    }
+    engine.finish(&mut on_event);
+    Ok(frames)
 }
 
 /// The phone model and the script of transcript mode (`--dialogFile`).
@@ -71,22 +107,10 @@ pub fn animate(
         log.warn(warning.clone());
     }
     report(log, 0, pace);
-    let mut engine = engine(settings, target.dat_fps, model, log)?;
+    let config = engine_config(settings, target.dat_fps, model, log)?;
     let shapes = target.shapes;
-    let fps = engine.fps();
-    let mut frames: Vec<Viseme> = Vec::new();
-    let mut on_event = |event: &VisemeEvent<'_>| frames.push(event.viseme);
-    // Push the audio in hundredths so that each whole percent is reported as it is reached.
-    let total = samples.len();
-    for percent in 1..=100usize {
-        let from = total * (percent - 1) / 100;
-        let to = total * percent / 100;
-        engine.push(&samples[from..to], &mut on_event);
-        if percent < 100 {
-            report(log, percent as u32, pace);
-        }
-    }
-    engine.finish(&mut on_event);
+    let fps = config.fps;
+    let mut frames = animate_frames(model, config, &samples, log, pace)?;
     let dialog = match (dialog, fps.as_whole()) {
         (Some(_), None) => {
             log.warn(format!(

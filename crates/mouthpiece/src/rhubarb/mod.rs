@@ -21,7 +21,7 @@ use std::process::ExitCode;
 use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
-use crate::model_source::{load_model, load_phone_model};
+use crate::model_source::{load_file_model, load_phone_model};
 use crate::transcript::read_script;
 
 /// The Rhubarb release whose command line this answers.
@@ -120,7 +120,8 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
     log.debug(format!("Running as {}.", app()));
     let processing = |detail: String| format!("Error processing file {input}.\n{detail}");
     let model_path = std::env::var_os(MODEL_VARIABLE).map(PathBuf::from);
-    let model = load_model(model_path.as_deref()).map_err(|e| processing(format!("{e:#}")))?;
+    let model =
+        load_file_model(model_path.as_deref(), false).map_err(|e| processing(format!("{e:#}")))?;
     log.info(format!(
         "Recognizer {}: Mouthpiece has no speech recognizer; the mouths come from its {} \
          model, which reads them from the audio.",
