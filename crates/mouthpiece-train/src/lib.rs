@@ -36,6 +36,7 @@ pub mod adam;
 pub mod average;
 pub mod batch;
 pub mod cache;
+pub mod calibrate;
 pub mod checkpoint;
 pub mod copies;
 pub mod dataset;

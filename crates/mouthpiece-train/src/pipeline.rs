@@ -11,6 +11,7 @@ use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusItem, CorpusOptions};
 use sha2::{Digest, Sha256};
 
 use crate::cache::FeatureCache;
+use crate::calibrate::{match_priors, PriorMatch};
 use crate::checkpoint::{self, RunIdentity};
 use crate::copies::add_copies;
 use crate::dataset::{
@@ -175,13 +176,31 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         stop,
         init: job.init.as_ref().map(|p| describe_init(p, init.as_ref())),
     };
+    let mut weights = best.weights.clone();
+    let mut provenance = provenance(&summary);
+    if recipe.prior_matching
+        && job.outputs == ModelOutputs::Visemes
+        && !data.val.utterances.is_empty()
+    {
+        let found = match_priors(&Network::from_weights(&weights)?, &data.val, recipe.shift)?;
+        observer.info(&describe_prior_match(&found));
+        for (bias, offset) in weights.output_bias.iter_mut().zip(found.offsets) {
+            *bias += offset;
+        }
+        let rounded: Vec<f64> = found
+            .offsets
+            .iter()
+            .map(|&o| (f64::from(o) * 1e3).round() / 1e3)
+            .collect();
+        provenance.insert("prior_offsets".into(), rounded.into());
+    }
     let model = export_model(
-        &best.weights,
+        &weights,
         &state.norm,
         &features,
         job.outputs,
         recipe.shift,
-        provenance(&summary),
+        provenance,
     )
     .map_err(TrainError::Export)?;
     write_atomically(&job.output, &model.to_bytes())?;
@@ -196,6 +215,18 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         loading_seconds,
         model,
     })
+}
+
+/// A line on what prior matching did to closed lips (M) and overall, on the validation steps.
+fn describe_prior_match(found: &PriorMatch) -> String {
+    let m = mouthpiece_core::Viseme::M.index();
+    format!(
+        "prior matching on the validation recordings: M decided on {} steps (was {}; the references have {}); offsets {}",
+        found.after[m],
+        found.before[m],
+        found.reference[m],
+        found.offsets.iter().map(|o| format!("{o:+.2}")).collect::<Vec<_>>().join(" ")
+    )
 }
 
 /// The job's recipe, with the hidden size of the `--init` model, checked.

@@ -53,6 +53,10 @@ pub struct Recipe {
     /// whole recording, so it has no latency to speak of and the engine cannot stream it).
     #[serde(default)]
     pub bidirectional: bool,
+    /// After training, offset the output biases so that on the validation recordings each
+    /// viseme is decided about as often as the references show it ([`crate::calibrate`]).
+    #[serde(default)]
+    pub prior_matching: bool,
 }
 
 fn constant_rate() -> f64 {
@@ -85,6 +89,7 @@ impl Recipe {
             label_smoothing: 0.0,
             mouth_class_loss: 0.0,
             bidirectional: false,
+            prior_matching: false,
         }
     }
 

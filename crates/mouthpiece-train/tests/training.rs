@@ -67,6 +67,7 @@ fn tiny_recipe() -> Recipe {
         label_smoothing: 0.0,
         mouth_class_loss: 0.0,
         bidirectional: false,
+        prior_matching: false,
     }
 }
 
