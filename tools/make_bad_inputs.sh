@@ -18,19 +18,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$root/fixtures/bad"
 
-need=()
-command -v sox >/dev/null || need+=(sox)
-command -v flac >/dev/null || need+=(flac)
-command -v lame >/dev/null || need+=(lame)
-command -v oggenc >/dev/null || need+=(vorbis-tools)
-command -v python3 >/dev/null || need+=(python3)
-if ((${#need[@]})); then
-    echo "installing: ${need[*]}" >&2
-    sudo_cmd=()
-    [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
-    "${sudo_cmd[@]}" apt-get update -qq
-    "${sudo_cmd[@]}" apt-get install -y -qq "${need[@]}"
-fi
+"$root/tools/install-encoders.sh"
 
 rm -rf "$out"
 mkdir -p "$out/audio" "$out/labels" "$out/models"

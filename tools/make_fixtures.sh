@@ -13,19 +13,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 src="$root/fixtures/librivox/austen-0870.flac"
 out="$root/fixtures/audio"
 
-need=()
-command -v sox >/dev/null || need+=(sox)
-command -v flac >/dev/null || need+=(flac)
-command -v lame >/dev/null || need+=(lame)
-command -v oggenc >/dev/null || need+=(vorbis-tools)
-command -v python3 >/dev/null || need+=(python3)
-if ((${#need[@]})); then
-    echo "installing: ${need[*]}" >&2
-    sudo_cmd=()
-    [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
-    "${sudo_cmd[@]}" apt-get update -qq
-    "${sudo_cmd[@]}" apt-get install -y -qq "${need[@]}"
-fi
+"$root/tools/install-encoders.sh"
 
 [[ -f $src ]] || { echo "missing $src (copy fixtures/librivox/ first)" >&2; exit 1; }
 mkdir -p "$out"

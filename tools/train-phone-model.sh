@@ -10,12 +10,8 @@
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-shared=${SHARED:-../shared}
-corpus=$shared/corpora/vcc2016
-out=${OUT:-target/phone-model}
-mkdir -p "$out"
-cargo build --release -p mouthpiece
-mp=target/release/mouthpiece
+# shellcheck source=tools/training-env.sh
+source tools/training-env.sh target/phone-model
 recipe=(--targets phones --set shift=12 --seed 1 --cache "$out/cache")
 
 time $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
