@@ -221,12 +221,7 @@ pub async fn serve(
     ready: impl FnOnce(SocketAddr),
     stop: impl std::future::Future<Output = ()> + Send + 'static,
 ) -> Result<()> {
-    let listener = tokio::net::TcpListener::bind(opts.addr)
-        .await
-        .map_err(LiveError::io(format!("cannot listen on {}", opts.addr)))?;
-    let addr = listener
-        .local_addr()
-        .map_err(LiveError::io("cannot read the listening address"))?;
+    let (listener, addr) = web::listen(opts.addr).await?;
     ready(addr);
     axum::serve(listener, router(Arc::new(state)))
         .with_graceful_shutdown(stop)

@@ -1,6 +1,7 @@
 //! The pages and their assets (built into the binary from `web/`), and users' own mouth images.
 
 use std::collections::BTreeMap;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
 use crate::error::{LiveError, Result};
@@ -14,6 +15,18 @@ use serde_json::Value;
 pub const LIVE_HTML: &str = include_str!("../web/live.html");
 /// The `view` comparison page.
 pub const VIEW_HTML: &str = include_str!("../web/view.html");
+
+/// Binds the page server's socket at `addr`; returns it with the address it got (the port
+/// chosen when `addr` asks for port 0).
+pub async fn listen(addr: SocketAddr) -> Result<(tokio::net::TcpListener, SocketAddr)> {
+    let listener = tokio::net::TcpListener::bind(addr)
+        .await
+        .map_err(LiveError::io(format!("cannot listen on {addr}")))?;
+    let bound = listener
+        .local_addr()
+        .map_err(LiveError::io("cannot read the listening address"))?;
+    Ok((listener, bound))
+}
 
 /// Static assets by file name.
 const ASSETS: [(&str, &str, &str); 4] = [

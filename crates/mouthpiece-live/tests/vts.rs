@@ -4,8 +4,7 @@
 
 mod common;
 
-use std::net::SocketAddr;
-use std::path::PathBuf;
+use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -17,6 +16,7 @@ use mouthpiece_live::LiveEvent;
 use serde_json::{json, Value};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::broadcast;
+use tokio::task::JoinHandle;
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::WebSocketStream;
 
@@ -58,32 +58,16 @@ async fn stand_in(
     expect_token_request: bool,
     injections: usize,
 ) -> Vec<(Instant, Value)> {
-    let (stream, _) = listener.accept().await.unwrap();
-    let mut ws = tokio_tungstenite::accept_async(stream).await.unwrap();
+    let mut ws = accept(listener).await;
     let mut req = recv(&mut ws).await;
     if expect_token_request {
-        assert_eq!(req["messageType"], "AuthenticationTokenRequest");
         assert_eq!(req["data"]["pluginName"], vts::PLUGIN_NAME);
         assert_eq!(req["data"]["pluginDeveloper"], vts::PLUGIN_DEVELOPER);
-        reply(
-            &mut ws,
-            &req,
-            "AuthenticationTokenResponse",
-            json!({"authenticationToken": TOKEN}),
-        )
-        .await;
+        grant_token(&mut ws, &req).await;
         req = recv(&mut ws).await;
     }
-    assert_eq!(req["messageType"], "AuthenticationRequest", "{req}");
-    assert_eq!(req["data"]["authenticationToken"], TOKEN);
     assert_eq!(req["data"]["pluginName"], vts::PLUGIN_NAME);
-    reply(
-        &mut ws,
-        &req,
-        "AuthenticationResponse",
-        json!({"authenticated": true, "reason": "ok"}),
-    )
-    .await;
+    authenticate(&mut ws, &req, TOKEN, true).await;
 
     let mut created = vec![];
     let expected: Vec<String> = vts::parameters().into_iter().map(|p| p.0).collect();
@@ -140,12 +124,68 @@ fn event(frame: u64, viseme: Viseme) -> Arc<LiveEvent> {
     })
 }
 
-fn options(addr: SocketAddr, token_file: PathBuf) -> VtsOptions {
-    VtsOptions {
-        url: format!("ws://{addr}"),
-        token_file,
+/// A stand-in's listening socket and the plugin, started against it and fed from the sender.
+async fn start_plugin(
+    token_file: &Path,
+) -> (
+    TcpListener,
+    broadcast::Sender<Arc<LiveEvent>>,
+    JoinHandle<mouthpiece_live::Result<()>>,
+) {
+    let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let opts = VtsOptions {
+        url: format!("ws://{}", listener.local_addr().unwrap()),
+        token_file: token_file.to_path_buf(),
         face_found: false,
-    }
+    };
+    let (hub, rx) = broadcast::channel(64);
+    let plugin = tokio::spawn(vts::run(opts, rx, Default::default()));
+    (listener, hub, plugin)
+}
+
+/// Closes the event stream and checks that the plugin then ends cleanly.
+async fn stop_plugin(
+    hub: broadcast::Sender<Arc<LiveEvent>>,
+    plugin: JoinHandle<mouthpiece_live::Result<()>>,
+) {
+    drop(hub);
+    tokio::time::timeout(Duration::from_secs(15), plugin)
+        .await
+        .unwrap()
+        .unwrap()
+        .unwrap();
+}
+
+/// The plugin's next connection.
+async fn accept(listener: &TcpListener) -> Ws {
+    let (stream, _) = listener.accept().await.unwrap();
+    tokio_tungstenite::accept_async(stream).await.unwrap()
+}
+
+/// Checks that `req` authenticates with `token`, and accepts or refuses it.
+async fn authenticate(ws: &mut Ws, req: &Value, token: &str, accepted: bool) {
+    assert_eq!(req["messageType"], "AuthenticationRequest", "{req}");
+    assert_eq!(req["data"]["authenticationToken"], token);
+    let reason = if accepted { "ok" } else { "revoked" };
+    reply(
+        ws,
+        req,
+        "AuthenticationResponse",
+        json!({"authenticated": accepted, "reason": reason}),
+    )
+    .await;
+}
+
+/// Answers a token request with [`TOKEN`].
+async fn grant_token(ws: &mut Ws, req: &Value) {
+    assert_eq!(req["messageType"], "AuthenticationTokenRequest", "{req}");
+    reply(
+        ws,
+        req,
+        "AuthenticationTokenResponse",
+        json!({"authenticationToken": TOKEN}),
+    )
+    .await;
 }
 
 #[test]
@@ -154,14 +194,7 @@ fn plugin_authenticates_creates_parameters_and_injects() {
     let dir = tempfile::tempdir().unwrap();
     let token_file = dir.path().join("config/mouthpiece/vtube-studio-token");
     rt.block_on(async {
-        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        let (hub, rx) = broadcast::channel(64);
-        let plugin = tokio::spawn(vts::run(
-            options(addr, token_file.clone()),
-            rx,
-            Default::default(),
-        ));
+        let (listener, hub, plugin) = start_plugin(&token_file).await;
 
         // Frames at 24 fps while the stand-in records; then silence to see the keep-alive.
         let feeder = tokio::spawn({
@@ -205,12 +238,7 @@ fn plugin_authenticates_creates_parameters_and_injects() {
         );
         assert_eq!(value(&second[0].1["parameterValues"], "MouthpieceWOo"), 1.0);
 
-        drop(hub);
-        tokio::time::timeout(Duration::from_secs(15), plugin)
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
+        stop_plugin(hub, plugin).await;
     });
 }
 
@@ -221,44 +249,16 @@ fn a_refused_token_is_replaced() {
     let token_file = dir.path().join("token");
     std::fs::write(&token_file, "revoked").unwrap();
     rt.block_on(async {
-        let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let addr = listener.local_addr().unwrap();
-        let (hub, rx) = broadcast::channel(64);
-        let plugin = tokio::spawn(vts::run(
-            options(addr, token_file.clone()),
-            rx,
-            Default::default(),
-        ));
-        let (stream, _) = listener.accept().await.unwrap();
-        let mut ws = tokio_tungstenite::accept_async(stream).await.unwrap();
+        let (listener, hub, plugin) = start_plugin(&token_file).await;
+        let mut ws = accept(&listener).await;
         let req = recv(&mut ws).await;
-        assert_eq!(req["messageType"], "AuthenticationRequest");
-        assert_eq!(req["data"]["authenticationToken"], "revoked");
-        reply(
-            &mut ws,
-            &req,
-            "AuthenticationResponse",
-            json!({"authenticated": false, "reason": "revoked"}),
-        )
-        .await;
+        authenticate(&mut ws, &req, "revoked", false).await;
         let req = recv(&mut ws).await;
-        assert_eq!(req["messageType"], "AuthenticationTokenRequest");
-        reply(
-            &mut ws,
-            &req,
-            "AuthenticationTokenResponse",
-            json!({"authenticationToken": TOKEN}),
-        )
-        .await;
+        grant_token(&mut ws, &req).await;
         let req = recv(&mut ws).await;
         assert_eq!(req["data"]["authenticationToken"], TOKEN);
         assert_eq!(std::fs::read_to_string(&token_file).unwrap(), TOKEN);
         drop(ws);
-        drop(hub);
-        tokio::time::timeout(Duration::from_secs(15), plugin)
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
+        stop_plugin(hub, plugin).await;
     });
 }

@@ -157,12 +157,7 @@ pub async fn start(
         None => MouthImages::default(),
     };
     let config = page_config(&info, &mouths, opts);
-    let listener = tokio::net::TcpListener::bind(opts.addr)
-        .await
-        .map_err(LiveError::io(format!("cannot listen on {}", opts.addr)))?;
-    let addr = listener
-        .local_addr()
-        .map_err(LiveError::io("cannot read the listening address"))?;
+    let (listener, addr) = web::listen(opts.addr).await?;
     let state = Arc::new(AppState {
         hub,
         hello: hello_json(info.fps, info.algorithmic_ms),
