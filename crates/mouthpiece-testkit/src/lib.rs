@@ -1,11 +1,13 @@
 //! Test helpers shared by the Mouthpiece crates (a dev-dependency only).
 //!
-//! Tests that need a well-formed WAV file write it here, with hound; tests that write odd or
+//! Tests that need `../shared` find it here and skip with a note without it. Tests that need
+//! a well-formed WAV file write it here, with hound; tests that write odd or
 //! broken headers on purpose (`mouthpiece-io`'s format tests, `tools/make_bad_inputs.sh`) build
 //! their bytes by hand.
 
 use std::io::{Cursor, Seek, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use hound::{SampleFormat, WavSpec, WavWriter};
 
@@ -40,6 +42,35 @@ pub fn wav_f32(rate: u32, samples: &[f32]) -> Vec<u8> {
 /// Full scale of 16-bit PCM: `x` in [-1, 1] as a sample (clipped beyond).
 pub fn pcm16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0) as i16
+}
+
+/// `REL` inside `../shared` (the corpora and reference outputs beside the repository), or
+/// `None` with a note on stderr that `skipping` is skipped where it is absent.
+pub fn shared(rel: &str, skipping: &str) -> Option<PathBuf> {
+    // Every crate sits two folders below the repository root, as this one does.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared")
+        .join(rel);
+    if path.exists() {
+        Some(path)
+    } else {
+        eprintln!("note: {} is missing; skipping {skipping}", path.display());
+        None
+    }
+}
+
+/// Runs `command` to the end and checks that it succeeded (the failure shows its stderr).
+pub fn run_ok(command: &mut Command) -> Output {
+    let program = command.get_program().to_string_lossy().into_owned();
+    let out = command
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {program}: {e}"));
+    assert!(
+        out.status.success(),
+        "{program} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
 
 fn encode<W: Write + Seek, S: hound::Sample>(

@@ -16,7 +16,7 @@ use mouthpiece_core::{sync_samples, EngineConfig, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{load_audio, stream_audio, AudioInfo};
 use mouthpiece_io::cues::{read_cues_file, write_cues, CueFormat, CueTrack, WriteOptions};
 
-use common::{fixtures, mouthpiece, seeded_model};
+use common::{fixtures, mouthpiece, seeded_model, with_seeded_model};
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
@@ -44,8 +44,7 @@ fn library_outcome(path: &Path) -> Result<AudioInfo, String> {
 /// library's message, the good ones are written, and the summary counts both.
 #[test]
 fn batch_sync_reports_every_bad_file_by_name_and_writes_the_rest() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let good = fixtures().join("librivox/austen-0880.flac");
     let files = bad_audio();
     for ext in ["wav", "flac", "mp3", "ogg"] {
@@ -152,8 +151,7 @@ fn batch_sync_reports_every_bad_file_by_name_and_writes_the_rest() {
 /// The damaged files that decode partly are lip-synced from what is there when asked.
 #[test]
 fn damaged_files_sync_with_allow_incomplete() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (_tmp, model) = with_seeded_model();
     let damaged: Vec<PathBuf> = bad_audio()
         .into_iter()
         .filter(|f| library_outcome(f).is_ok_and(|a| a.incomplete))
@@ -378,8 +376,7 @@ fn three_hours_sync_in_the_memory_of_one_minute() {
         eprintln!("skipped: no /proc to read peak memory from");
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let m = model.to_str().unwrap();
     let mut peaks = Vec::new();
     for (label, seconds) in [("1min", 60), ("3h", 3 * 3600)] {

@@ -8,33 +8,18 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-use common::{fixtures, mouthpiece, seeded_model, stderr};
+use common::{
+    arg, assert_error_line, clip, error_line, fixtures, mouthpiece, seeded_model, stderr,
+    sync_clip, with_seeded_model,
+};
 use mouthpiece_core::Model;
-
-fn clip() -> PathBuf {
-    fixtures().join("audio/clip-16k.wav")
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-/// The first line on stderr that starts with `error: `.
-fn error_line(out: &Output) -> String {
-    stderr(out)
-        .lines()
-        .find(|l| l.starts_with("error: "))
-        .unwrap_or_else(|| panic!("no error line in:\n{}", stderr(out)))
-        .to_string()
-}
 
 #[test]
 fn every_usage_error_exits_2_and_every_input_failure_1() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
-    let m = s(&model);
+    let (tmp, model) = with_seeded_model();
+    let m = arg(&model);
     let clip = clip();
-    let clip = s(&clip);
+    let clip = arg(&clip);
     let other_dir = tmp.path().join("other");
     std::fs::create_dir(&other_dir).unwrap();
     let twin = other_dir.join("clip-16k.wav");
@@ -71,7 +56,7 @@ fn every_usage_error_exits_2_and_every_input_failure_1() {
             "\"fast\" is not a frame rate",
         ),
         (
-            vec!["sync", clip, s(&twin), "-m", m, "-o", s(&out_dir)],
+            vec!["sync", clip, arg(&twin), "-m", m, "-o", arg(&out_dir)],
             2,
             "would both write",
         ),
@@ -92,7 +77,7 @@ fn every_usage_error_exits_2_and_every_input_failure_1() {
         ),
         (vec!["sync", "-", clip], 2, "must be the only input"),
         (
-            vec!["sync", clip, "-o", s(&existing), "-m", m],
+            vec!["sync", clip, "-o", arg(&existing), "-m", m],
             2,
             "--skip-existing",
         ),
@@ -127,7 +112,7 @@ fn every_usage_error_exits_2_and_every_input_failure_1() {
             "error: nosuch.wav: file not found",
         ),
         (
-            vec!["sync", s(&truncated), "-m", m],
+            vec!["sync", arg(&truncated), "-m", m],
             1,
             "pass --allow-incomplete",
         ),
@@ -196,10 +181,9 @@ fn live_help_lists_every_mouth_image_type() {
 fn messages_name_the_file_once() {
     let out = mouthpiece(&["sync", "nosuch.wav"]);
     assert_eq!(error_line(&out), "error: nosuch.wav: file not found");
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (_tmp, model) = with_seeded_model();
     let truncated = fixtures().join("audio/truncated.wav");
-    let out = mouthpiece(&["sync", s(&truncated), "-m", s(&model)]);
+    let out = mouthpiece(&["sync", arg(&truncated), "-m", arg(&model)]);
     let line = error_line(&out);
     assert!(!line.contains("using what is there"), "{line}");
     assert!(
@@ -208,13 +192,12 @@ fn messages_name_the_file_once() {
         ),
         "{line}"
     );
-    assert_eq!(line.matches(s(&truncated)).count(), 1, "{line}");
+    assert_eq!(line.matches(arg(&truncated)).count(), 1, "{line}");
 }
 
 #[test]
 fn the_format_follows_the_output_extension() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     for (name, starts) in [
         ("x.json", "{"),
         ("x.xml", "<?xml"),
@@ -223,37 +206,27 @@ fn the_format_follows_the_output_extension() {
         ("x.txt", "0.00\t"),
     ] {
         let path = tmp.path().join(name);
-        let out = mouthpiece(&["sync", s(&clip()), "-m", s(&model), "-o", s(&path)]);
+        let out = sync_clip(&model, &["-o", arg(&path)]);
         assert!(out.status.success(), "{name}: {}", stderr(&out));
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with(starts), "{name}: {text:.40}");
     }
     // -f agreeing with the extension is fine.
     let path = tmp.path().join("y.json");
-    let out = mouthpiece(&[
-        "sync",
-        s(&clip()),
-        "-m",
-        s(&model),
-        "-o",
-        s(&path),
-        "-f",
-        "json",
-    ]);
+    let out = sync_clip(&model, &["-o", arg(&path), "-f", "json"]);
     assert!(out.status.success(), "{}", stderr(&out));
 }
 
 #[test]
 fn dash_is_standard_input_and_output() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
-    let from_file = mouthpiece(&["sync", s(&clip()), "-m", s(&model), "-f", "json"]);
+    let (_tmp, model) = with_seeded_model();
+    let from_file = sync_clip(&model, &["-f", "json"]);
     assert!(from_file.status.success());
-    let to_dash = mouthpiece(&["sync", s(&clip()), "-m", s(&model), "-o", "-", "-f", "json"]);
+    let to_dash = sync_clip(&model, &["-o", "-", "-f", "json"]);
     assert_eq!(to_dash.stdout, from_file.stdout);
     assert!(!Path::new("-").exists());
     let mut child = Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
-        .args(["sync", "-", "-m", s(&model), "-f", "json"])
+        .args(["sync", "-", "-m", arg(&model), "-f", "json"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -275,8 +248,7 @@ fn dash_is_standard_input_and_output() {
 
 #[test]
 fn folders_are_synced_recursively_into_a_mirrored_tree() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let scenes = tmp.path().join("scenes");
     std::fs::create_dir_all(scenes.join("act1")).unwrap();
     std::fs::copy(clip(), scenes.join("act1/take.wav")).unwrap();
@@ -287,21 +259,27 @@ fn folders_are_synced_recursively_into_a_mirrored_tree() {
     .unwrap();
     std::fs::write(scenes.join("notes.txt"), "not audio").unwrap();
     let cues = tmp.path().join("cues");
-    let out = mouthpiece(&["sync", s(&scenes), "-m", s(&model), "-o", s(&cues), "-q"]);
+    let out = mouthpiece(&[
+        "sync",
+        arg(&scenes),
+        "-m",
+        arg(&model),
+        "-o",
+        arg(&cues),
+        "-q",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(cues.join("act1/take.tsv").is_file());
     assert!(cues.join("intro.tsv").is_file());
     assert!(!cues.join("notes.tsv").exists());
     // Without -o the folder is refused, saying what to add.
-    let out = mouthpiece(&["sync", s(&scenes), "-m", s(&model)]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(error_line(&out).contains("add -o DIR"));
+    let out = mouthpiece(&["sync", arg(&scenes), "-m", arg(&model)]);
+    assert_error_line(&out, 2, "add -o DIR");
 }
 
 #[test]
 fn every_existing_output_is_named_and_skip_existing_reruns_the_rest() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let inputs = tmp.path().join("in");
     std::fs::create_dir(&inputs).unwrap();
     for name in ["a", "b", "c"] {
@@ -312,7 +290,7 @@ fn every_existing_output_is_named_and_skip_existing_reruns_the_rest() {
     std::fs::write(cues.join("a.tsv"), "old a").unwrap();
     std::fs::write(cues.join("b.tsv"), "old b").unwrap();
     let sync = |extra: &[&str]| {
-        let mut args = vec!["sync", s(&inputs), "-m", s(&model), "-o", s(&cues)];
+        let mut args = vec!["sync", arg(&inputs), "-m", arg(&model), "-o", arg(&cues)];
         args.extend_from_slice(extra);
         mouthpiece(&args)
     };
@@ -334,17 +312,8 @@ fn every_existing_output_is_named_and_skip_existing_reruns_the_rest() {
 
 #[test]
 fn flags_without_effect_are_warned_about_before_any_work() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
-    let out = mouthpiece(&[
-        "sync",
-        s(&clip()),
-        "-m",
-        s(&model),
-        "--set",
-        "rhubarb",
-        "--dat-preston-blair",
-    ]);
+    let (_tmp, model) = with_seeded_model();
+    let out = sync_clip(&model, &["--set", "rhubarb", "--dat-preston-blair"]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(stderr(&out).starts_with(
         "warning: --dat-preston-blair has no effect on tsv output (it names the shapes of Moho DAT files, -f dat)"
@@ -357,31 +326,16 @@ fn flags_without_effect_are_warned_about_before_any_work() {
         "nosuch.model",
         "--dat-preston-blair",
     ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        error_line(&out).contains("--dat-preston-blair"),
-        "{}",
-        stderr(&out)
-    );
+    assert_error_line(&out, 2, "--dat-preston-blair");
 }
 
 #[test]
 fn animation_frame_rates_are_accepted() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (_tmp, model) = with_seeded_model();
     for fps in [
         "12", "23.976", "24", "25", "29.97", "30", "50", "59.94", "60",
     ] {
-        let out = mouthpiece(&[
-            "sync",
-            s(&clip()),
-            "-m",
-            s(&model),
-            "--fps",
-            fps,
-            "-f",
-            "dat",
-        ]);
+        let out = sync_clip(&model, &["--fps", fps, "-f", "dat"]);
         assert!(out.status.success(), "{fps}: {}", stderr(&out));
         let text = String::from_utf8(out.stdout).unwrap();
         assert!(text.starts_with("MohoSwitch1"), "{fps}");
@@ -394,32 +348,29 @@ fn corpus(dir: &Path, model: &Path) -> PathBuf {
     std::fs::create_dir_all(root.join("Spk1")).unwrap();
     std::fs::copy(clip(), root.join("Spk1/one.wav")).unwrap();
     let labels = root.join("Spk1/one.tsv");
-    let out = mouthpiece(&["sync", s(&clip()), "-m", s(model), "-o", s(&labels)]);
+    let out = sync_clip(model, &["-o", arg(&labels)]);
     assert!(out.status.success(), "{}", stderr(&out));
     root
 }
 
+/// Runs `mouthpiece eval ROOT -m MODEL` with the `extra` arguments.
+fn eval(root: &Path, model: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["eval", arg(root), "-m", arg(model)];
+    args.extend_from_slice(extra);
+    mouthpiece(&args)
+}
+
 #[test]
 fn eval_matches_speakers_whatever_the_case_and_lists_them_when_none_match() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let root = corpus(tmp.path(), &model);
-    let out = mouthpiece(&[
-        "eval",
-        s(&root),
-        "-m",
-        s(&model),
-        "--speakers",
-        "spk1",
-        "-q",
-    ]);
+    let out = eval(&root, &model, &["--speakers", "spk1", "-q"]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let out = mouthpiece(&["eval", s(&root), "-m", s(&model), "--speakers", "nobody"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        error_line(&out).ends_with("(--speakers nobody; 1 labelled files of other speakers: Spk1)"),
-        "{}",
-        stderr(&out)
+    let out = eval(&root, &model, &["--speakers", "nobody"]);
+    assert_error_line(
+        &out,
+        1,
+        "(--speakers nobody; 1 labelled files of other speakers: Spk1)",
     );
 }
 
@@ -435,7 +386,7 @@ fn eval_warns_when_the_model_was_trained_on_the_speakers() {
     );
     let trained = tmp.path().join("trained.safetensors");
     std::fs::write(&trained, model.to_bytes()).unwrap();
-    let out = mouthpiece(&["eval", s(&root), "-m", s(&trained), "--json", "-q"]);
+    let out = eval(&root, &trained, &["--json", "-q"]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(stderr(&out).contains(
         "warning: 1 of the 1 files are by speakers the model was trained or validated on (Spk1, says its metadata): these figures are not held-out ones"
@@ -443,7 +394,7 @@ fn eval_warns_when_the_model_was_trained_on_the_speakers() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["training_overlap"]["files"], 1);
     assert_eq!(json["training_overlap"]["speakers"][0], "Spk1");
-    let out = mouthpiece(&["eval", s(&root), "-m", s(&plain), "--json", "-q"]);
+    let out = eval(&root, &plain, &["--json", "-q"]);
     assert!(!stderr(&out).contains("warning"), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(json["training_overlap"].is_null());
@@ -468,7 +419,7 @@ fn info_summarises_provenance_in_words_and_keeps_json_for_json() {
     );
     let path = tmp.path().join("m.safetensors");
     std::fs::write(&path, model.to_bytes()).unwrap();
-    let out = mouthpiece(&["info", "-m", s(&path)]);
+    let out = mouthpiece(&["info", "-m", arg(&path)]);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
         text.contains("data:         12 files, 3.5 min; 2 speakers: A (5), B (7); from corpus\n"),
@@ -480,7 +431,7 @@ fn info_summarises_provenance_in_words_and_keeps_json_for_json() {
     );
     assert!(text.contains("training:     22 epochs, the best epoch 14 (validation accuracy 73.1% at 100 Hz); stopped: early stopping\n"), "{text}");
     assert!(!text.contains('{'), "{text}");
-    let out = mouthpiece(&["info", "-m", s(&path), "--json"]);
+    let out = mouthpiece(&["info", "-m", arg(&path), "--json"]);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["metadata"]["provenance"]["data"]["files"], 12);
 }
@@ -515,9 +466,8 @@ fn live_without_a_microphone_says_what_to_do() {
         eprintln!("skipped: this machine has a microphone");
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
-    let out = mouthpiece(&["live", "-m", s(&model), "-q"]);
+    let (_tmp, model) = with_seeded_model();
+    let out = mouthpiece(&["live", "-m", arg(&model), "-q"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let line = error_line(&out);
     assert!(
@@ -529,7 +479,7 @@ fn live_without_a_microphone_says_what_to_do() {
         "{line}"
     );
     assert!(!stderr(&out).contains("ALSA lib"), "{}", stderr(&out));
-    let out = mouthpiece(&["live", "-m", s(&model), "--device", "nothing like it"]);
+    let out = mouthpiece(&["live", "-m", arg(&model), "--device", "nothing like it"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(error_line(&out).starts_with(
         "error: no input device matches \"nothing like it\"; the input devices are: "

@@ -270,11 +270,10 @@ fn dialog_auto_finds_scripts_beside_the_audio_and_names_the_missing() {
 /// Skips without `../shared` or without a built-in phone model.
 #[test]
 fn the_phone_model_finds_the_corpus_phone_times() {
-    let dev = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpora/vcc2016/eval");
-    if !dev.is_dir() {
-        eprintln!("skipped: {} is absent", dev.display());
+    let Some(dev) = mouthpiece_testkit::shared("corpora/vcc2016/eval", "the phone-time check")
+    else {
         return;
-    }
+    };
     let tmp = tempfile::tempdir().unwrap();
     let mut errors_ms = Vec::new();
     for (spk, id) in [

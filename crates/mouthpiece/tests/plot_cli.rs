@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use common::printed;
+use common::{arg, printed};
 
 use mouthpiece_plot::{png, CHART_HEIGHT, CHART_WIDTH, SERIES_COLOURS};
 
@@ -24,10 +24,6 @@ fn plot(args: &[&str]) -> Output {
         .args(args)
         .output()
         .unwrap()
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 /// Width, height and RGB bytes of a PNG file.
@@ -78,7 +74,7 @@ fn assert_each_case_is_refused(dir: &Path, cases: &[(&str, &str)], flags: &[&str
     for (i, (content, expected)) in cases.iter().enumerate() {
         let data = dir.join(format!("bad{i}.tsv"));
         std::fs::write(&data, content).unwrap();
-        let mut args = vec![path(&data), "-o", path(&out_png)];
+        let mut args = vec![arg(&data), "-o", arg(&out_png)];
         args.extend_from_slice(flags);
         let out = plot(&args);
         assert_eq!(out.status.code(), Some(1), "{}", printed(&out));
@@ -119,9 +115,9 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
     std::fs::write(&data, DATA).unwrap();
     let out_png = dir.path().join("runs.png");
     let args = [
-        path(&data),
+        arg(&data),
         "-o",
-        path(&out_png),
+        arg(&out_png),
         "--title",
         "Accuracy by epoch",
         "--x-label",
@@ -163,18 +159,18 @@ fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
     assert_each_case_is_refused(dir.path(), &cases, &[]);
 
     let missing = dir.path().join("missing.tsv");
-    let out = plot(&[path(&missing), "-o", path(&out_png)]);
+    let out = plot(&[arg(&missing), "-o", arg(&out_png)]);
     assert_eq!(out.status.code(), Some(1));
     assert!(printed(&out).contains(&format!("{}: cannot read", missing.display())));
 
     let data = dir.path().join("good.tsv");
     std::fs::write(&data, "series\tx\ty\na\t1\t2\n").unwrap();
     let nowhere = dir.path().join("no/such/dir/out.png");
-    let out = plot(&[path(&data), "-o", path(&nowhere)]);
+    let out = plot(&[arg(&data), "-o", arg(&nowhere)]);
     assert_eq!(out.status.code(), Some(1));
     assert!(printed(&out).contains(&format!("{}: cannot write", nowhere.display())));
 
-    let usage = plot(&[path(&data)]);
+    let usage = plot(&[arg(&data)]);
     assert_eq!(usage.status.code(), Some(2), "{}", printed(&usage));
 }
 
@@ -201,9 +197,9 @@ fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
     std::fs::write(&data, USAGE).unwrap();
     let out_png = dir.path().join("usage.png");
     let args = [
-        path(&data),
+        arg(&data),
         "-o",
-        path(&out_png),
+        arg(&out_png),
         "--bars",
         "--title",
         "Viseme usage per style",
@@ -217,7 +213,7 @@ fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
     // Bars several pixels wide and tall, plus the legend swatch.
     assert_chart_of_three_series(&out_png, 1000);
     // Not the line chart of the same file (which refuses it: `x` is not a number there).
-    let lines = plot(&[path(&data), "-o", path(&dir.path().join("lines.png"))]);
+    let lines = plot(&[arg(&data), "-o", arg(&dir.path().join("lines.png"))]);
     assert_eq!(lines.status.code(), Some(1), "{}", printed(&lines));
     assert!(printed(&lines).contains(":3: `x` is \"Neutral\": not a number"));
 

@@ -15,6 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use common::{arg, clip};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::Viseme;
 use mouthpiece_eval::compare::load_prediction;
@@ -62,8 +63,8 @@ impl Pulse {
         let dir = tempfile::tempdir().unwrap();
         let server = dir.path().join("server");
         let (r, c) = (rate.to_string(), channels.to_string());
-        harness(&["start", s(&server), &r, &c]);
-        let env = String::from_utf8(harness(&["env", s(&server)])).unwrap();
+        harness(&["start", arg(&server), &r, &c]);
+        let env = String::from_utf8(harness(&["env", arg(&server)])).unwrap();
         let env = env
             .lines()
             .filter_map(|l| l.strip_prefix("export ")?.split_once('='))
@@ -78,23 +79,23 @@ impl Pulse {
 
     /// `paplay FILE` into the sink, to the end.
     fn play(&self, file: &Path) {
-        harness(&["play", s(&self.server()), s(file)]);
+        harness(&["play", arg(&self.server()), arg(file)]);
     }
 
     /// Plays `file` on a thread of its own.
     fn play_in_background(&self, file: &Path) -> JoinHandle<()> {
         let (server, file) = (self.server(), file.to_path_buf());
-        std::thread::spawn(move || drop(harness(&["play", s(&server), s(&file)])))
+        std::thread::spawn(move || drop(harness(&["play", arg(&server), arg(&file)])))
     }
 
     /// Removes the sink and its monitor, as if the device were unplugged.
     fn unload_source(&self) {
-        harness(&["unload-source", s(&self.server())]);
+        harness(&["unload-source", arg(&self.server())]);
     }
 
     /// Puts them back.
     fn load_source(&self) {
-        harness(&["load-source", s(&self.server())]);
+        harness(&["load-source", arg(&self.server())]);
     }
 
     /// `mouthpiece live --json ARGS…` on the server's default source.
@@ -130,25 +131,13 @@ impl Pulse {
 
 impl Drop for Pulse {
     fn drop(&mut self) {
-        harness(&["stop", s(&self.server())]);
+        harness(&["stop", arg(&self.server())]);
     }
 }
 
 fn harness(args: &[&str]) -> Vec<u8> {
-    let out = Command::new(repo().join("tools/pulse-harness.sh"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "pulse-harness.sh {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    mouthpiece_testkit::run_ok(Command::new(repo().join("tools/pulse-harness.sh")).args(args))
+        .stdout
 }
 
 /// A running `live --json`.
@@ -248,7 +237,7 @@ fn frames(lines: &[Value]) -> Vec<Viseme> {
 
 /// The visemes `live --input FILE --fast --json` (exactly what `sync` computes) gives for `file`.
 fn offline(file: &Path) -> Vec<Viseme> {
-    let out = common::mouthpiece(&["live", "--input", s(file), "--fast", "--json", "--quiet"]);
+    let out = common::mouthpiece(&["live", "--input", arg(file), "--fast", "--json", "--quiet"]);
     assert!(out.status.success(), "{}", common::stderr(&out));
     let lines: Vec<Value> = String::from_utf8(out.stdout)
         .unwrap()
@@ -272,11 +261,6 @@ fn best_agreement(captured: &[Viseme], wanted: &[Viseme]) -> (f64, usize) {
             (same as f64 / wanted.len() as f64, o)
         })
         .fold((0.0, 0), |best, x| if x.0 > best.0 { x } else { best })
-}
-
-/// The clip every device test plays: 7 s of speech.
-fn clip() -> PathBuf {
-    common::fixtures().join("audio/clip-16k.wav")
 }
 
 /// Device rates and channel counts: whatever the sink runs at, and whether `live` opens the
@@ -439,7 +423,7 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
             let cues = tmp
                 .path()
                 .join(format!("{}-{}.tsv", it.speaker, it.sentence));
-            let out = common::mouthpiece(&["sync", s(&it.audio), "-o", s(&cues)]);
+            let out = common::mouthpiece(&["sync", arg(&it.audio), "-o", arg(&cues)]);
             assert!(out.status.success(), "{}", common::stderr(&out));
             c.add(&score_tracks(
                 r,

@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::{fixtures, mouthpiece, seeded_model, stderr};
+use common::{clip, mouthpiece, stderr, with_seeded_model};
 use mouthpiece_core::Fps;
 use mouthpiece_io::cues::{read_cues, write_cues, CueFormat, CueTrack, WriteOptions};
 use serde_json::Value;
@@ -24,17 +24,6 @@ fn rhubarb_in(dir: &Path, args: &[&str], model: Option<&Path>) -> Output {
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8(bytes.to_vec()).unwrap()
-}
-
-/// A temporary folder holding a seeded model (the binary may have no built-in model).
-fn with_seeded_model() -> (tempfile::TempDir, PathBuf) {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
-    (tmp, model)
-}
-
-fn clip() -> PathBuf {
-    fixtures().join("audio/clip-16k.wav")
 }
 
 /// Rhubarb writes the input's absolute path as JSON/XML `soundFile`, `mouthpiece sync` its
@@ -191,17 +180,7 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
 
 /// `../shared/reference/rhubarb/protocol/`, or `None` (with a note) when `../shared` is absent.
 fn protocol_dir() -> Option<PathBuf> {
-    let dir =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/rhubarb/protocol");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "note: {} is missing; skipping the protocol comparison",
-            dir.display()
-        );
-        None
-    }
+    mouthpiece_testkit::shared("reference/rhubarb/protocol", "the protocol comparison")
 }
 
 /// One of Rhubarb's recorded cases.

@@ -5,7 +5,9 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{assert_fails_with, fixtures, mouthpiece, seeded_model, stderr};
+use common::{
+    arg, assert_fails_with, clip, fixtures, mouthpiece, stderr, sync_clip, with_seeded_model,
+};
 use mouthpiece_core::Fps;
 use mouthpiece_io::cues::{read_cues, read_cues_file_with, CueFormat, ReadOptions};
 
@@ -23,8 +25,7 @@ const GOOD: [&str; 5] = [
 
 #[test]
 fn every_good_input_gives_well_formed_output_in_every_format() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     for input in GOOD {
         for format in ["tsv", "json", "xml", "dat"] {
             let out_path = tmp.path().join(format!("out.{format}"));
@@ -59,15 +60,8 @@ fn every_good_input_gives_well_formed_output_in_every_format() {
 
 #[test]
 fn one_input_writes_to_stdout() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
-    let input = fixture("audio/clip-16k.wav");
-    let out = mouthpiece(&[
-        "sync",
-        input.to_str().unwrap(),
-        "-m",
-        model.to_str().unwrap(),
-    ]);
+    let (_tmp, model) = with_seeded_model();
+    let out = sync_clip(&model, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8(out.stdout).unwrap();
     let first = text.lines().next().unwrap();
@@ -83,8 +77,7 @@ fn one_input_writes_to_stdout() {
 
 #[test]
 fn bad_inputs_are_named_and_the_rest_still_written() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let out_dir = tmp.path().join("cues");
     let inputs = [
         "audio/clip-16k.wav",
@@ -126,8 +119,7 @@ fn bad_inputs_are_named_and_the_rest_still_written() {
 
 #[test]
 fn truncated_audio_is_synced_only_when_allowed() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (_tmp, model) = with_seeded_model();
     let input = fixture("audio/truncated.wav");
     let m = model.to_str().unwrap();
     let out = mouthpiece(&["sync", input.to_str().unwrap(), "-m", m]);
@@ -146,8 +138,7 @@ fn truncated_audio_is_synced_only_when_allowed() {
 
 #[test]
 fn several_inputs_need_a_directory_and_distinct_stems() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let (a, b) = (fixture("audio/clip.flac"), fixture("audio/clip.mp3"));
     let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
     let m = model.to_str().unwrap();
@@ -168,43 +159,27 @@ fn several_inputs_need_a_directory_and_distinct_stems() {
 
 #[test]
 fn existing_files_are_kept_without_force() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let target = tmp.path().join("keep.tsv");
     std::fs::write(&target, "precious").unwrap();
-    let input = fixture("audio/clip-16k.wav");
-    let base = [
-        "sync",
-        input.to_str().unwrap(),
-        "-m",
-        model.to_str().unwrap(),
-        "-o",
-    ];
-    let out = mouthpiece(&[&base[..], &[target.to_str().unwrap()]].concat());
+    let out = sync_clip(&model, &["-o", arg(&target)]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--force"));
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious");
-    let out = mouthpiece(&[&base[..], &[target.to_str().unwrap(), "--force"]].concat());
+    let out = sync_clip(&model, &["-o", arg(&target), "--force"]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert_ne!(std::fs::read_to_string(&target).unwrap(), "precious");
 }
 
 #[test]
 fn a_file_that_is_not_a_model_is_refused_by_name() {
-    let input = fixture("audio/clip-16k.wav");
-    let out = mouthpiece(&[
-        "sync",
-        input.to_str().unwrap(),
-        "-m",
-        input.to_str().unwrap(),
-    ]);
+    let out = sync_clip(&clip(), &[]);
     assert_fails_with(&out, 1, "clip-16k.wav is not a usable model file");
 }
 
 #[test]
 fn info_reports_latency() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (_tmp, model) = with_seeded_model();
     let out = mouthpiece(&["info", "-m", model.to_str().unwrap(), "--json"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -236,8 +211,7 @@ fn the_built_in_model_names_its_corpora_without_machine_paths() {
 
 #[test]
 fn dat_uses_the_fps_option() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (tmp, model) = with_seeded_model();
     let input = fixture("audio/clip-16k.wav");
     let dat = tmp.path().join("x.dat");
     let m = model.to_str().unwrap();
@@ -268,8 +242,7 @@ fn dat_uses_the_fps_option() {
 /// same shapes, read back at 29.97 fps onto the same times.
 #[test]
 fn ntsc_rates_are_written_on_their_exact_frame_grid() {
-    let tmp = tempfile::tempdir().unwrap();
-    let model = seeded_model(tmp.path());
+    let (_tmp, model) = with_seeded_model();
     let input = fixture("librivox/austen-0870.flac");
     let sync = |fps: &str, format: &str| {
         let out = mouthpiece(&[

@@ -5,9 +5,9 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-use common::printed;
+use common::{arg, mouthpiece, printed};
 
 use mouthpiece_core::Model;
 
@@ -27,10 +27,14 @@ fn train(out: &Path, extra: &[&str]) -> Output {
         "paper",
     ];
     args.extend_from_slice(extra);
-    Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
-        .args(args)
-        .output()
-        .unwrap()
+    mouthpiece(&args)
+}
+
+/// Trains into `model` with the `extra` arguments, checks that it succeeded and loads it.
+fn trained(model: &Path, extra: &[&str]) -> Model {
+    let out = train(model, extra);
+    assert!(out.status.success(), "{}", printed(&out));
+    Model::from_bytes(&std::fs::read(model).unwrap()).unwrap()
 }
 
 #[test]
@@ -74,17 +78,8 @@ fn the_same_seed_gives_the_same_bytes_and_resume_continues() {
 fn augmentation_adds_copies_and_is_recorded() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("aug.safetensors");
-    let out = train(
-        &model,
-        &[
-            "--epochs",
-            "1",
-            "--augment",
-            "speed,vtlp,noise,reverb,phone,copies=2",
-        ],
-    );
-    assert!(out.status.success(), "{}", printed(&out));
-    let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
+    let augment = "speed,vtlp,noise,reverb,phone,copies=2";
+    let loaded = trained(&model, &["--epochs", "1", "--augment", augment]);
     let recipe = &loaded.metadata().provenance["recipe"];
     assert_eq!(recipe["augment"]["copies"], 2, "{recipe}");
 
@@ -101,12 +96,10 @@ fn augmentation_adds_copies_and_is_recorded() {
 fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("d0.safetensors");
-    let out = train(
+    let loaded = trained(
         &model,
         &["--epochs", "1", "--past-only-deltas", "--set", "shift=0"],
     );
-    assert!(out.status.success(), "{}", printed(&out));
-    let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
     assert!(loaded.metadata().features.past_only_deltas);
     assert_eq!(loaded.shift(), 0);
     // 12.5 ms of window + no shift + the 30 ms noise filter.
@@ -117,15 +110,7 @@ fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
     );
     // And the engine runs it, streaming as offline.
     let clip = corpus().join("austen-0880.flac");
-    let sync = Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
-        .args([
-            "sync",
-            clip.to_str().unwrap(),
-            "--model",
-            model.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let sync = mouthpiece(&["sync", arg(&clip), "--model", arg(&model)]);
     assert!(sync.status.success(), "{}", printed(&sync));
     assert!(String::from_utf8_lossy(&sync.stdout).lines().count() > 2);
 }
