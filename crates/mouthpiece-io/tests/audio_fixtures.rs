@@ -1,20 +1,17 @@
 //! Decoding the audio fixtures of `fixtures/audio/` (made by `tools/make_fixtures.sh`).
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::{assert_one_warning, audio_fixture};
 use mouthpiece_io::audio::{load_audio, Audio, AudioError};
 
 /// `austen-0870` is 7.1 s at 16 kHz.
 const CLIP_LEN: usize = 113_600;
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/audio")
-        .join(name)
-}
-
 fn load(name: &str) -> Audio {
-    load_audio(&fixture(name)).unwrap_or_else(|e| panic!("{e}"))
+    load_audio(&audio_fixture(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn reference() -> Vec<f32> {
@@ -136,8 +133,7 @@ fn untagged_mp3_keeps_only_the_encoder_delay() {
     let a = load("clip-notag.mp3");
     assert_eq!((a.source_rate, a.source_channels), (16_000, 1));
     assert!(a.samples.len() > CLIP_LEN);
-    assert_eq!(a.warnings.len(), 1);
-    assert!(a.warnings[0].contains("gapless"), "{:?}", a.warnings);
+    assert_one_warning(&a, "gapless");
     assert_eq!(best_lag(&reference(), &a.samples, 1200), 576);
 }
 
@@ -156,12 +152,7 @@ fn truncated_wav_keeps_what_is_there_with_a_warning() {
     assert!(a.incomplete);
     assert_mono_16k(&a, 16_000, 1, 24_000);
     assert_eq!(a.samples[..], reference()[..24_000]);
-    assert_eq!(a.warnings.len(), 1);
-    assert!(
-        a.warnings[0].contains("truncated.wav: incomplete audio"),
-        "{:?}",
-        a.warnings
-    );
+    assert_one_warning(&a, "truncated.wav: incomplete audio");
     assert!(a.warnings[0].contains("7.100 s") && a.warnings[0].contains("1.500 s"));
 }
 
@@ -169,20 +160,19 @@ fn truncated_wav_keeps_what_is_there_with_a_warning() {
 fn silence_is_a_warning() {
     let a = load("silence.wav");
     assert_mono_16k(&a, 16_000, 1, 16_000);
-    assert_eq!(a.warnings.len(), 1);
-    assert!(a.warnings[0].contains("silent"), "{:?}", a.warnings);
+    assert_one_warning(&a, "silent");
 }
 
 #[test]
 fn empty_wav_is_an_error() {
-    let err = load_audio(&fixture("empty.wav")).unwrap_err();
+    let err = load_audio(&audio_fixture("empty.wav")).unwrap_err();
     assert!(matches!(err, AudioError::Empty { .. }), "{err:?}");
     assert!(err.to_string().contains("empty.wav"));
 }
 
 #[test]
 fn text_file_is_not_audio() {
-    let err = load_audio(&fixture("not-audio.wav")).unwrap_err();
+    let err = load_audio(&audio_fixture("not-audio.wav")).unwrap_err();
     assert!(matches!(err, AudioError::NotAudio { .. }), "{err:?}");
     assert!(
         err.to_string().contains("not-audio.wav: not an audio file"),
@@ -192,7 +182,7 @@ fn text_file_is_not_audio() {
 
 #[test]
 fn nan_sample_is_located() {
-    let err = load_audio(&fixture("nan.wav")).unwrap_err();
+    let err = load_audio(&audio_fixture("nan.wav")).unwrap_err();
     match &err {
         AudioError::NonFinite {
             frame,
@@ -210,10 +200,10 @@ fn nan_sample_is_located() {
 
 #[test]
 fn missing_file_and_directory() {
-    let err = load_audio(&fixture("no-such-file.wav")).unwrap_err();
+    let err = load_audio(&audio_fixture("no-such-file.wav")).unwrap_err();
     assert!(matches!(err, AudioError::NotFound { .. }), "{err:?}");
     assert!(err.to_string().contains("no-such-file.wav: file not found"));
-    let err = load_audio(&fixture("")).unwrap_err();
+    let err = load_audio(&audio_fixture("")).unwrap_err();
     assert!(matches!(err, AudioError::Unreadable { .. }), "{err:?}");
 }
 

@@ -1,7 +1,8 @@
 //! Sample formats, rates and damaged streams, on WAV files made in memory.
 
-use std::path::Path;
+mod common;
 
+use common::{assert_one_warning, audio_fixture};
 use mouthpiece_io::audio::{decode_audio, decode_reader, load_audio, AudioError};
 
 const RATE: u32 = 16_000;
@@ -137,12 +138,7 @@ fn clipping_is_a_warning() {
         .flat_map(|&x| (((x * 4.0).clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes())
         .collect();
     let a = decode_audio(&wav(1, 1, RATE, 16, &loud), None, "loud.wav").unwrap();
-    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
-    assert!(
-        a.warnings[0].contains("loud.wav: heavy clipping"),
-        "{:?}",
-        a.warnings
-    );
+    assert_one_warning(&a, "loud.wav: heavy clipping");
 }
 
 #[test]
@@ -156,8 +152,7 @@ fn header_promising_audio_with_no_data_is_corrupt() {
 
 #[test]
 fn mp3_with_a_header_but_no_decodable_frames_is_corrupt() {
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/audio");
-    let mp3 = std::fs::read(fixtures.join("clip.mp3")).unwrap();
+    let mp3 = std::fs::read(audio_fixture("clip.mp3")).unwrap();
     let mut broken = mp3[..420].to_vec();
     broken.extend((0..30_000u32).map(|k| (k.wrapping_mul(2_654_435_761) >> 13) as u8));
     let err = decode_audio(&broken, Some("mp3"), "b.mp3").unwrap_err();
@@ -166,28 +161,21 @@ fn mp3_with_a_header_but_no_decodable_frames_is_corrupt() {
 
 #[test]
 fn truncated_compressed_streams_keep_their_start() {
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/audio");
     for file in ["clip.flac", "clip.mp3", "clip.ogg"] {
-        let bytes = std::fs::read(fixtures.join(file)).unwrap();
+        let bytes = std::fs::read(audio_fixture(file)).unwrap();
         let a = decode_audio(&bytes[..bytes.len() / 2], None, file).unwrap();
         assert!(
             a.duration_s > 2.0 && a.duration_s < 5.0,
             "{file}: {}",
             a.duration_s
         );
-        assert_eq!(a.warnings.len(), 1, "{file}: {:?}", a.warnings);
-        assert!(
-            a.warnings[0].contains("truncated"),
-            "{file}: {:?}",
-            a.warnings
-        );
+        assert_one_warning(&a, "truncated");
     }
 }
 
 #[test]
 fn unsupported_encodings_are_named() {
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/audio");
-    let err = load_audio(&fixtures.join("adpcm.wav")).unwrap_err();
+    let err = load_audio(&audio_fixture("adpcm.wav")).unwrap_err();
     assert!(
         matches!(&err, AudioError::UnsupportedCodec { codec, .. } if codec == "Microsoft ADPCM"),
         "{err:?}"

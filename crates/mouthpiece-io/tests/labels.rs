@@ -51,12 +51,12 @@ fn librivox_alignments_read() {
 
 #[test]
 fn vcc2016_alignment_reads_when_shared_is_present() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/corpora/vcc2016/train/SF1/100001.TextGrid");
-    if !path.exists() {
-        eprintln!("note: {} not found; skipping", path.display());
+    let Some(path) = mouthpiece_testkit::shared(
+        "corpora/vcc2016/train/SF1/100001.TextGrid",
+        "the VCC2016 alignment",
+    ) else {
         return;
-    }
+    };
     let grid = read_textgrid(&path).unwrap();
     check_alignment(&grid);
     assert_eq!(grid.xmax, 3.519625);

@@ -26,17 +26,10 @@ fn local_dir() -> PathBuf {
 }
 
 fn shared_dir() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference/rhubarb/format-examples");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "note: {} not found; comparing with the copies in tests/data/rhubarb only",
-            dir.display()
-        );
-        None
-    }
+    mouthpiece_testkit::shared(
+        "reference/rhubarb/format-examples",
+        "the originals: comparing with the copies in tests/data/rhubarb only",
+    )
 }
 
 fn read(dir: &Path, suffix: &str) -> String {

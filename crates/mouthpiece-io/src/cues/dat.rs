@@ -165,7 +165,7 @@ fn parse_key<'a>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{cues_to_string, read_cues_with, CueFormat};
+    use super::super::{cues_to_string, read_cues_with, refusal, CueFormat};
     use super::*;
 
     /// Matching write and read options for DAT at `fps`.
@@ -279,9 +279,7 @@ mod tests {
     #[test]
     fn absurd_frame_numbers_are_errors_not_hangs() {
         let text = "MohoSwitch1\n1 X\n999999999999999 A\n1000000000 X\n";
-        let err = read_cues_with(text, CueFormat::Dat, "a.dat", &ReadOptions::default())
-            .unwrap_err()
-            .to_string();
+        let err = refusal(text, CueFormat::Dat, "a.dat");
         assert!(
             err.contains("a.dat:3") && err.contains("100 hours"),
             "{err}"

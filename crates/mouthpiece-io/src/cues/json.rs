@@ -137,7 +137,7 @@ fn cue_lines(text: &str) -> Vec<usize> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{read_cues, CueFormat};
+    use super::super::{read_cues, refusal, CueFormat};
     use super::*;
 
     #[test]
@@ -150,18 +150,14 @@ mod tests {
     #[test]
     fn errors_name_the_line() {
         let text = "{\n  \"mouthCues\": [\n    { \"start\": 0.00, \"end\": 0.10, \"value\": \"X\" },\n    { \"start\": 0.20, \"end\": 0.30, \"value\": \"B\" }\n  ]\n}\n";
-        let err = read_cues(text, CueFormat::Json, "a.json")
-            .unwrap_err()
-            .to_string();
+        let err = refusal(text, CueFormat::Json, "a.json");
         assert!(err.starts_with("a.json:4: gap"), "{err}");
 
-        let err = read_cues(
+        let err = refusal(
             "{\n  \"mouthCues\": [ { \"start\": \"x\" } ]\n}",
             CueFormat::Json,
             "b.json",
-        )
-        .unwrap_err()
-        .to_string();
+        );
         assert!(err.starts_with("b.json:2: invalid type"), "{err}");
     }
 

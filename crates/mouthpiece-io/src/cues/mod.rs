@@ -208,6 +208,15 @@ pub fn read_cues(text: &str, format: CueFormat, name: &str) -> Result<CueTrack, 
     read_cues_with(text, format, name, &ReadOptions::default())
 }
 
+/// The message [`read_cues`] refuses `text` with (the unit tests of each format).
+#[cfg(test)]
+fn refusal(text: &str, format: CueFormat, name: &str) -> String {
+    match read_cues(text, format, name) {
+        Ok(track) => panic!("{name}: read as {track:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
 /// Parses cue-file `text` in `format`.
 pub fn read_cues_with(
     text: &str,

@@ -60,7 +60,7 @@ fn parse_line<'a>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{read_cues, CueFormat};
+    use super::super::{read_cues, refusal, CueFormat};
 
     #[test]
     fn reads_and_reports_lines() {
@@ -83,9 +83,7 @@ mod tests {
             ("0.00\tX\ninf\tB\n", "a.tsv:2: bad time \"inf\""),
         ];
         for (text, want) in cases {
-            let err = read_cues(text, CueFormat::Tsv, "a.tsv")
-                .unwrap_err()
-                .to_string();
+            let err = refusal(text, CueFormat::Tsv, "a.tsv");
             assert!(err.starts_with(want), "{text:?}: {err}");
         }
     }

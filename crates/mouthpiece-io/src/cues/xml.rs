@@ -126,7 +126,7 @@ fn number(s: &str, what: &str, line: usize, name: &str) -> Result<f64, CueError>
 
 #[cfg(test)]
 mod tests {
-    use super::super::{read_cues, CueFormat};
+    use super::super::{read_cues, refusal, CueFormat};
     use super::*;
 
     #[test]
@@ -139,9 +139,7 @@ mod tests {
     #[test]
     fn reads_entities_and_reports_lines() {
         let text = "<?xml version=\"1.0\"?>\n<rhubarbResult>\n<metadata><soundFile>a&amp;b.wav</soundFile>\n<duration>0.20</duration></metadata>\n<mouthCues>\n<mouthCue start=\"0.00\" end=\"0.10\">X</mouthCue>\n<mouthCue start=\"0.1O\" end=\"0.20\">B</mouthCue>\n</mouthCues>\n</rhubarbResult>\n";
-        let err = read_cues(text, CueFormat::Xml, "a.xml")
-            .unwrap_err()
-            .to_string();
+        let err = refusal(text, CueFormat::Xml, "a.xml");
         assert!(err.starts_with("a.xml:7: bad start time"), "{err}");
         let fixed = text.replace("0.1O", "0.10");
         let t = read_cues(&fixed, CueFormat::Xml, "a.xml").unwrap();
@@ -151,9 +149,7 @@ mod tests {
 
     #[test]
     fn wrong_root_is_an_error() {
-        let err = read_cues("<foo/>", CueFormat::Xml, "f.xml")
-            .unwrap_err()
-            .to_string();
+        let err = refusal("<foo/>", CueFormat::Xml, "f.xml");
         assert!(err.contains("expected a <rhubarbResult>"), "{err}");
     }
 }
