@@ -389,42 +389,54 @@ mod tests {
             origin: origin.map(str::as_bytes),
             ..Default::default()
         };
-        let check = |host, origin| access.check(&req(host, origin));
-        assert_eq!(check("127.0.0.1:7890", None), Verdict::Allowed);
-        assert_eq!(
-            check("localhost:7890", Some("http://localhost:7890")),
-            Verdict::Allowed
-        );
-        assert_eq!(
-            check("127.0.0.1:7890", Some("http://studio.example:8000")),
-            Verdict::Allowed
-        );
-        assert_eq!(
-            check("127.0.0.1:7890", Some("http://evil.example")),
-            Verdict::ForeignOrigin
-        );
-        assert_eq!(
-            check("127.0.0.1:7890", Some("null")),
-            Verdict::ForeignOrigin
-        );
-        assert_eq!(
-            check("127.0.0.1:7890", Some("http://localhost:7891")),
-            Verdict::ForeignOrigin
-        );
-        assert_eq!(
-            check("evil.example:7890", Some("http://evil.example:7890")),
-            Verdict::UnknownHost
-        );
-        assert_eq!(check("evil.example:7890", None), Verdict::UnknownHost);
-        // The server addressed by another of its IPs: its own page.
-        assert_eq!(
-            check("10.0.0.5:7890", Some("http://10.0.0.5:7890")),
-            Verdict::Allowed
-        );
-        assert_eq!(
-            check("10.0.0.5:7890", Some("http://10.0.0.6:7890")),
-            Verdict::ForeignOrigin
-        );
+        let cases = [
+            ("127.0.0.1:7890", None, Verdict::Allowed),
+            (
+                "localhost:7890",
+                Some("http://localhost:7890"),
+                Verdict::Allowed,
+            ),
+            (
+                "127.0.0.1:7890",
+                Some("http://studio.example:8000"),
+                Verdict::Allowed,
+            ),
+            (
+                "127.0.0.1:7890",
+                Some("http://evil.example"),
+                Verdict::ForeignOrigin,
+            ),
+            ("127.0.0.1:7890", Some("null"), Verdict::ForeignOrigin),
+            (
+                "127.0.0.1:7890",
+                Some("http://localhost:7891"),
+                Verdict::ForeignOrigin,
+            ),
+            (
+                "evil.example:7890",
+                Some("http://evil.example:7890"),
+                Verdict::UnknownHost,
+            ),
+            ("evil.example:7890", None, Verdict::UnknownHost),
+            // The server addressed by another of its IPs: its own page.
+            (
+                "10.0.0.5:7890",
+                Some("http://10.0.0.5:7890"),
+                Verdict::Allowed,
+            ),
+            (
+                "10.0.0.5:7890",
+                Some("http://10.0.0.6:7890"),
+                Verdict::ForeignOrigin,
+            ),
+        ];
+        for (host, origin, verdict) in cases {
+            assert_eq!(
+                access.check(&req(host, origin)),
+                verdict,
+                "{host} {origin:?}"
+            );
+        }
     }
 
     #[test]
