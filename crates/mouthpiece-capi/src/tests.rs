@@ -9,6 +9,12 @@ use crate::model::*;
 use crate::offline::*;
 use crate::*;
 
+/// Checks that a call returned `expected` and left a last error that says `message`.
+fn assert_refused(status: MpStatus, expected: MpStatus, message: &str) {
+    assert_eq!(status, expected);
+    assert!(last_error().contains(message), "{}", last_error());
+}
+
 fn last_error() -> String {
     // SAFETY: mp_last_error returns a NUL-terminated string.
     unsafe { CStr::from_ptr(mp_last_error()) }
@@ -94,14 +100,10 @@ fn i16_and_f32_pushes_give_the_same_events_at_any_rate() {
 fn bad_arguments_are_statuses_with_messages() {
     let e = engine(16_000);
     let bad = [0.0, f32::NAN, 0.0];
-    assert_eq!(
+    assert_refused(
         mp_engine_push_f32(e, bad.as_ptr(), bad.len()),
-        MpStatus::InvalidArgument
-    );
-    assert!(
-        last_error().contains("sample 1 of the pushed buffer is NaN"),
-        "{}",
-        last_error()
+        MpStatus::InvalidArgument,
+        "sample 1 of the pushed buffer is NaN",
     );
     assert_eq!(
         mp_engine_push_f32(e, std::ptr::null(), 5),
@@ -116,22 +118,21 @@ fn bad_arguments_are_statuses_with_messages() {
     mp_engine_free(e);
 
     let mut out = null_mut();
-    assert_eq!(
+    assert_refused(
         mp_engine_new(std::ptr::null(), 16_000, 23, &mut out),
-        MpStatus::Engine
-    );
-    assert!(
-        last_error().contains("unsupported output frame rate 23"),
-        "{}",
-        last_error()
+        MpStatus::Engine,
+        "unsupported output frame rate 23",
     );
     assert_eq!(
         mp_engine_new(std::ptr::null(), 1, 24, &mut out),
         MpStatus::Engine
     );
     assert!(out.is_null());
-    assert_eq!(mp_track_new(9, &mut null_mut()), MpStatus::InvalidArgument);
-    assert!(last_error().contains("viseme set 9"), "{}", last_error());
+    assert_refused(
+        mp_track_new(9, &mut null_mut()),
+        MpStatus::InvalidArgument,
+        "viseme set 9",
+    );
     assert!(mp_viseme_name(12, 0).is_null());
     assert!(mp_viseme_name(0, 3).is_null());
 
@@ -148,11 +149,11 @@ fn bad_arguments_are_statuses_with_messages() {
     assert_eq!(mp_audio_load(missing.as_ptr(), &mut audio), MpStatus::Audio);
     assert_eq!(last_error(), "no/such/clip.wav: file not found");
     let mut text = null_mut();
-    assert_eq!(
+    assert_refused(
         mp_sync_file(std::ptr::null(), missing.as_ptr(), 24, 0, 4, &mut text),
-        MpStatus::InvalidArgument
+        MpStatus::InvalidArgument,
+        "cue format 4",
     );
-    assert!(last_error().contains("cue format 4"), "{}", last_error());
     mp_audio_free(&mut audio);
 }
 
