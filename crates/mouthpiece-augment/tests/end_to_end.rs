@@ -17,24 +17,6 @@ fn write_wav(path: &Path, samples: &[f32]) {
     mouthpiece_testkit::write_wav(path, RATE, pcm);
 }
 
-fn write_textgrid(path: &Path, phones: &[(f64, f64, &str)]) {
-    let end = phones.last().unwrap().1;
-    let mut s = format!(
-        "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 0\nxmax = {end}\n\
-         tiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n        class = \"IntervalTier\"\n\
-         \x20       name = \"phones\"\n        xmin = 0\n        xmax = {end}\n\
-         \x20       intervals: size = {}\n",
-        phones.len()
-    );
-    for (k, (a, b, p)) in phones.iter().enumerate() {
-        s += &format!(
-            "        intervals [{}]:\n            xmin = {a}\n            xmax = {b}\n            text = \"{p}\"\n",
-            k + 1
-        );
-    }
-    std::fs::write(path, s).unwrap();
-}
-
 /// Target time τ ↦ reference time: slower, then faster, then as is (slopes 0.8, 1.25, 1).
 fn warp(tau: f64) -> f64 {
     if tau < 1.25 {
@@ -92,7 +74,10 @@ fn build_corpus(root: &Path) {
     for (spk, audio, phones) in [("A", &x, PHONES.to_vec()), ("B", &y, moved)] {
         std::fs::create_dir_all(root.join(spk)).unwrap();
         write_wav(&root.join(format!("{spk}/s1.wav")), audio);
-        write_textgrid(&root.join(format!("{spk}/s1.TextGrid")), &phones);
+        mouthpiece_testkit::write_phones_textgrid(
+            &root.join(format!("{spk}/s1.TextGrid")),
+            &phones,
+        );
     }
     std::fs::write(root.join("speakers.tsv"), "speaker\tgender\nA\tF\nB\tF\n").unwrap();
 }

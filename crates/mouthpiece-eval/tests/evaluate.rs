@@ -7,6 +7,7 @@ use mouthpiece_core::Model;
 use mouthpiece_eval::report::{write_confusion12, write_confusion_class};
 use mouthpiece_eval::{evaluate, EvalOptions, Outcome, System};
 use mouthpiece_io::corpus::{scan_corpus, CorpusOptions};
+use mouthpiece_testkit::write_phones_textgrid;
 
 struct TempDir(PathBuf);
 
@@ -21,20 +22,6 @@ fn temp_dir(tag: &str) -> TempDir {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     TempDir(dir)
-}
-
-/// A short-layout TextGrid with one `phones` tier.
-fn textgrid(phones: &[(f64, f64, &str)]) -> String {
-    let end = phones.last().unwrap().1;
-    let mut s = format!(
-        "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n{end}\n<exists>\n1\n\
-         \"IntervalTier\"\n\"phones\"\n0\n{end}\n{}\n",
-        phones.len()
-    );
-    for (a, b, p) in phones {
-        s.push_str(&format!("{a}\n{b}\n\"{p}\"\n"));
-    }
-    s
 }
 
 /// 16-bit mono 16 kHz PCM: a tone with a silent first and last fifth.
@@ -65,11 +52,11 @@ fn write_corpus(root: &Path) {
     for (spk, id) in [("AA", "1"), ("AA", "2"), ("BB", "1"), ("BB", "2")] {
         std::fs::create_dir_all(root.join(spk)).unwrap();
         write_wav(&root.join(format!("{spk}/{id}.wav")), 1.0);
-        std::fs::write(root.join(format!("{spk}/{id}.TextGrid")), textgrid(&PHONES)).unwrap();
+        write_phones_textgrid(&root.join(format!("{spk}/{id}.TextGrid")), &PHONES);
     }
     write_wav(&root.join("BB/bad.wav"), 1.0);
     let bad = [(0.0, 0.5, "AA1"), (0.5, 1.0, "QQ")];
-    std::fs::write(root.join("BB/bad.TextGrid"), textgrid(&bad)).unwrap();
+    write_phones_textgrid(&root.join("BB/bad.TextGrid"), &bad);
     write_wav(&root.join("BB/unlabelled.wav"), 0.2);
 }
 

@@ -74,17 +74,12 @@ fn python_json<T: serde::de::DeserializeOwned>(
     shared: &Path,
     args: &[&std::ffi::OsStr],
 ) -> T {
-    let output = Command::new("python3")
-        .arg("-c")
-        .arg(code)
-        .arg(shared.join("tools/score.py"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let output = mouthpiece_testkit::run_ok(
+        Command::new("python3")
+            .arg("-c")
+            .arg(code)
+            .arg(shared.join("tools/score.py"))
+            .args(args),
     );
     serde_json::from_slice(&output.stdout).unwrap()
 }
@@ -200,6 +195,21 @@ fn assert_same_figure(what: &str, ours: &Value, py_repr: &Value) {
     );
 }
 
+/// Our overall figures for the cue files in `pred` against `gt`, checked against score.py's
+/// (printed, under `what`).
+fn agreed_figures(shared: &Path, corpus: &Corpus, gt: &Path, pred: &Path, what: &str) -> Value {
+    let py = run_score_py(shared, gt, pred);
+    let opts = EvalOptions {
+        compare: vec![pred.to_path_buf()],
+        ..Default::default()
+    };
+    let report = score_cue_dirs(corpus, &opts);
+    let ours = report.to_json()["systems"][0]["overall"].clone();
+    eprintln!("{what}: score.py {py:?}");
+    assert_agrees(what, &ours, &py);
+    ours
+}
+
 #[test]
 fn figures_match_score_py_for_every_rhubarb_mode() {
     let Some(shared) = shared() else { return };
@@ -207,15 +217,7 @@ fn figures_match_score_py_for_every_rhubarb_mode() {
     let gt = dev_gt_dir(&shared, "rhubarb");
     for mode in MODES {
         let dir = rhubarb_dir(&shared, mode);
-        let py = run_score_py(&shared, &gt, &dir);
-        let opts = EvalOptions {
-            compare: vec![dir.clone()],
-            ..Default::default()
-        };
-        let report = score_cue_dirs(&corpus, &opts);
-        let ours = &report.to_json()["systems"][0]["overall"];
-        eprintln!("{mode}: score.py {py:?}");
-        assert_agrees(mode, ours, &py);
+        agreed_figures(&shared, &corpus, &gt, &dir, mode);
     }
     let _ = std::fs::remove_dir_all(&gt);
 }
@@ -273,15 +275,7 @@ fn twelve_set_cue_files_match_score_py() {
     let _ = std::fs::remove_dir_all(&pred);
     write_ch12_predictions(&corpus, &pred);
     let gt = dev_gt_dir(&shared, "ch12");
-    let py = run_score_py(&shared, &gt, &pred);
-    let opts = EvalOptions {
-        compare: vec![pred.clone()],
-        ..Default::default()
-    };
-    let report = score_cue_dirs(&corpus, &opts);
-    let ours = &report.to_json()["systems"][0]["overall"];
-    eprintln!("ch12: score.py {py:?}");
-    assert_agrees("ch12", ours, &py);
+    let ours = agreed_figures(&shared, &corpus, &gt, &pred, "ch12");
     assert!(ours["acc12"].as_f64().unwrap() < 1.0);
     // Every Ee is shown as S; the others lose only what the two frames' delay costs them.
     assert_eq!(ours["recall12"]["Ee"].as_f64(), Some(0.0));

@@ -1,6 +1,7 @@
 //! Test helpers shared by the Mouthpiece crates (a dev-dependency only).
 //!
-//! Tests that need `../shared` find it here and skip with a note without it. Tests that need
+//! Tests that need `../shared` find it here and skip with a note without it; synthetic corpora
+//! get their phone labels as TextGrids from here. Tests that need
 //! a well-formed WAV file write it here, with hound; tests that write odd or
 //! broken headers on purpose (`mouthpiece-io`'s format tests, `tools/make_bad_inputs.sh`) build
 //! their bytes by hand.
@@ -42,6 +43,26 @@ pub fn wav_f32(rate: u32, samples: &[f32]) -> Vec<u8> {
 /// Full scale of 16-bit PCM: `x` in [-1, 1] as a sample (clipped beyond).
 pub fn pcm16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0) as i16
+}
+
+/// Writes a Praat TextGrid (the long text layout) with one interval tier, `phones`, of
+/// `(start, end, label)` intervals from 0 s to the last one's end.
+pub fn write_phones_textgrid(path: &Path, phones: &[(f64, f64, &str)]) {
+    let end = phones.last().map_or(0.0, |p| p.1);
+    let mut s = format!(
+        "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\nxmin = 0\nxmax = {end}\n\
+         tiers? <exists>\nsize = 1\nitem []:\n    item [1]:\n        class = \"IntervalTier\"\n\
+         \x20       name = \"phones\"\n        xmin = 0\n        xmax = {end}\n\
+         \x20       intervals: size = {}\n",
+        phones.len()
+    );
+    for (k, (from, to, label)) in phones.iter().enumerate() {
+        s += &format!(
+            "        intervals [{}]:\n            xmin = {from}\n            xmax = {to}\n            text = \"{label}\"\n",
+            k + 1
+        );
+    }
+    std::fs::write(path, s).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
 }
 
 /// `REL` inside `../shared` (the corpora and reference outputs beside the repository), or
