@@ -51,6 +51,11 @@ fn fallbacks(a: &Alignment) -> Vec<&Note> {
         .collect()
 }
 
+/// Checks that one of `a`'s notes is the one `wanted` looks for.
+fn assert_noted(a: &Alignment, wanted: impl Fn(&Note) -> bool) {
+    assert!(a.notes.iter().any(wanted), "{:?}", a.notes);
+}
+
 /// Phone boundaries of the aligned (non-silence) phones against the truth's nearest boundary.
 fn boundary_errors_ms(a: &Alignment, truth: &[PhoneInterval]) -> Vec<f64> {
     let truth_bounds: Vec<f64> = truth.iter().map(|p| p.start).collect();
@@ -158,13 +163,7 @@ fn words_missing_from_the_script_fall_back_where_they_were_said() {
 fn another_files_script_falls_back_everywhere() {
     let truth = truth("austen-0870");
     let a = aligned(&script_of("austen-0930"), &oracle(&truth));
-    assert!(
-        a.notes
-            .iter()
-            .any(|n| matches!(n, Note::ScriptMismatch { .. })),
-        "{:?}",
-        a.notes
-    );
+    assert_noted(&a, |n| matches!(n, Note::ScriptMismatch { .. }));
     assert_eq!(a.fallback.len(), 1);
     assert_eq!((a.fallback[0].start, a.fallback[0].end), (0.0, a.duration));
     let audio_only: Vec<Viseme> = (0..100).map(|k| Viseme::ALL[k % 12]).collect();
@@ -179,24 +178,17 @@ fn another_files_script_falls_back_everywhere() {
 fn non_english_text_falls_back_with_notes() {
     let truth = truth("austen-0870");
     let cyrillic = aligned("Привет, как дела?", &oracle(&truth));
-    assert!(cyrillic
-        .notes
-        .iter()
-        .any(|n| matches!(n, Note::Unpronounceable { word } if word == "Привет")));
+    assert_noted(
+        &cyrillic,
+        |n| matches!(n, Note::Unpronounceable { word } if word == "Привет"),
+    );
     assert_eq!(cyrillic.notes.last(), Some(&Note::EmptyScript));
     assert_eq!(cyrillic.fallback.len(), 1);
     let german = aligned(
         "Guten Morgen, wie geht es dir heute? Ich bin müde.",
         &oracle(&truth),
     );
-    assert!(
-        german
-            .notes
-            .iter()
-            .any(|n| matches!(n, Note::ScriptMismatch { .. })),
-        "{:?}",
-        german.notes
-    );
+    assert_noted(&german, |n| matches!(n, Note::ScriptMismatch { .. }));
 }
 
 #[test]
@@ -208,14 +200,7 @@ fn empty_and_too_long_scripts_fall_back_with_notes() {
     assert!(empty.phones.is_empty());
     let long = script_of("austen-0870").repeat(4);
     let too_long = aligned(&long, &oracle(&truth));
-    assert!(
-        too_long
-            .notes
-            .iter()
-            .any(|n| matches!(n, Note::ScriptTooLong { .. })),
-        "{:?}",
-        too_long.notes
-    );
+    assert_noted(&too_long, |n| matches!(n, Note::ScriptTooLong { .. }));
     assert!(too_long
         .notes
         .last()

@@ -3,7 +3,7 @@
 //! forced-aligned phones, the own script must reproduce the reference track, and another
 //! sentence's script must fall back to the audio. Skips without `../shared`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use mouthpiece_align::{align, AlignConfig, Note, PhonePosteriors, Script};
 use mouthpiece_core::animator::{animate, AnimatorStyle, PhoneInterval};
@@ -12,11 +12,7 @@ use mouthpiece_core::Viseme;
 use mouthpiece_io::corpus::read_phones;
 
 fn dev_files() -> Option<Vec<PathBuf>> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpora/vcc2016/eval");
-    if !root.is_dir() {
-        eprintln!("skipped: {} is absent", root.display());
-        return None;
-    }
+    let root = mouthpiece_testkit::shared("corpora/vcc2016/eval", "the oracle alignment")?;
     let mut files = Vec::new();
     for spk in ["TF2", "SM2"] {
         let mut grids: Vec<PathBuf> = std::fs::read_dir(root.join(spk))
