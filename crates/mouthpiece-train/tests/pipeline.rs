@@ -7,20 +7,21 @@ use std::path::{Path, PathBuf};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::{Model, ModelOutputs};
 use mouthpiece_train::{run, Recipe, TrainJob, TrainReport};
+use tempfile::TempDir;
 
-fn fixtures() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/librivox");
-    dir.join("austen-0870.flac").is_file().then_some(dir)
+/// The LibriVox fixture corpus and an empty scratch folder (removed when dropped), or `None`
+/// with a note where the fixtures are absent.
+fn setup() -> Option<(PathBuf, TempDir)> {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/librivox");
+    if !corpus.join("austen-0870.flac").is_file() {
+        eprintln!("skipped: fixtures/librivox is absent");
+        return None;
+    }
+    Some((corpus, tempfile::tempdir().unwrap()))
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mp-train-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn job(corpus: &Path, output: PathBuf) -> TrainJob {
+/// A tiny recipe's job on `corpus` for `epochs` epochs, written to `output`.
+fn job(corpus: &Path, output: PathBuf, epochs: usize) -> TrainJob {
     TrainJob {
         corpora: vec![corpus.to_path_buf()],
         val_corpora: Vec::new(),
@@ -34,7 +35,7 @@ fn job(corpus: &Path, output: PathBuf) -> TrainJob {
             learning_rate: 0.01,
             ..Recipe::paper()
         },
-        epochs: Some(2),
+        epochs: Some(epochs),
         seed: 1,
         threads: 1,
         output,
@@ -55,13 +56,11 @@ fn train(job: &TrainJob) -> (TrainReport, Vec<u8>) {
 
 #[test]
 fn fixture_training_is_deterministic_and_documented() {
-    let Some(corpus) = fixtures() else {
-        eprintln!("skipped: fixtures/librivox is absent");
+    let Some((corpus, dir)) = setup() else {
         return;
     };
-    let dir = temp_dir("det");
-    let (report, a) = train(&job(&corpus, dir.join("a.safetensors")));
-    let (_, b) = train(&job(&corpus, dir.join("b.safetensors")));
+    let (report, a) = train(&job(&corpus, dir.path().join("a.safetensors"), 2));
+    let (_, b) = train(&job(&corpus, dir.path().join("b.safetensors"), 2));
     assert_eq!(
         a, b,
         "same seed, same data: the model bytes must be identical"
@@ -82,22 +81,19 @@ fn fixture_training_is_deterministic_and_documented() {
     assert_eq!(p["data"]["roots"], serde_json::json!(["librivox"]));
     assert_eq!(p["recipe"]["name"], "tiny");
     assert!(p.get("licence").is_none(), "no VCC2016 data was used");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn cached_features_give_the_same_model() {
-    let Some(corpus) = fixtures() else {
+    let Some((corpus, dir)) = setup() else {
         return;
     };
-    let dir = temp_dir("cache");
-    let mut j = job(&corpus, dir.join("plain.safetensors"));
-    j.epochs = Some(1);
+    let mut j = job(&corpus, dir.path().join("plain.safetensors"), 1);
     let (_, plain) = train(&j);
-    j.cache = Some(dir.join("cache"));
-    j.output = dir.join("cold.safetensors");
+    j.cache = Some(dir.path().join("cache"));
+    j.output = dir.path().join("cold.safetensors");
     let (cold_report, cold) = train(&j);
-    j.output = dir.join("warm.safetensors");
+    j.output = dir.path().join("warm.safetensors");
     let (warm_report, warm) = train(&j);
     assert_eq!(cold_report.train.cache_hits, 0);
     assert_eq!(
@@ -106,16 +102,14 @@ fn cached_features_give_the_same_model() {
     );
     assert_eq!(plain, cold);
     assert_eq!(plain, warm);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn bad_files_are_rejected_by_name_and_the_rest_train() {
-    let Some(fixture) = fixtures() else {
+    let Some((fixture, dir)) = setup() else {
         return;
     };
-    let dir = temp_dir("bad");
-    let corpus = dir.join("corpus/spk");
+    let corpus = dir.path().join("corpus/spk");
     std::fs::create_dir_all(&corpus).unwrap();
     for stem in ["austen-0870", "austen-0880", "austen-0890"] {
         for ext in ["flac", "TextGrid"] {
@@ -146,9 +140,12 @@ fn bad_files_are_rejected_by_name_and_the_rest_train() {
     )
     .unwrap();
 
-    let mut j = job(&dir.join("corpus"), dir.join("m.safetensors"));
+    let mut j = job(
+        &dir.path().join("corpus"),
+        dir.path().join("m.safetensors"),
+        1,
+    );
     j.val_corpora = vec![fixture.join("austen-0930.flac")];
-    j.epochs = Some(1);
     let (report, _) = train(&j);
     assert_eq!(report.train.files, 3);
     assert_eq!(report.train.speakers.get("spk"), Some(&3));
@@ -169,18 +166,15 @@ fn bad_files_are_rejected_by_name_and_the_rest_train() {
     );
     assert!(reason("unlabelled").contains("label"));
     assert_eq!(report.validation.files, 1);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn resumed_run_writes_the_same_model_as_a_straight_run() {
-    let Some(corpus) = fixtures() else {
+    let Some((corpus, dir)) = setup() else {
         return;
     };
-    let dir = temp_dir("resume");
-    let (_, straight) = train(&job(&corpus, dir.join("straight.safetensors")));
-    let mut j = job(&corpus, dir.join("resumed.safetensors"));
-    j.epochs = Some(1);
+    let (_, straight) = train(&job(&corpus, dir.path().join("straight.safetensors"), 2));
+    let mut j = job(&corpus, dir.path().join("resumed.safetensors"), 1);
     train(&j);
     j.epochs = Some(2);
     j.resume = true;
@@ -188,27 +182,23 @@ fn resumed_run_writes_the_same_model_as_a_straight_run() {
     assert_eq!(report.history.len(), 2);
     assert_eq!(straight, resumed);
 
-    j.output = dir.join("never-trained.safetensors");
+    j.output = dir.path().join("never-trained.safetensors");
     let err = run(&j, &mut mouthpiece_train::trainer::Silent)
         .unwrap_err()
         .to_string();
     assert!(err.contains("no checkpoint"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn init_fine_tunes_keeping_features_normalisation_and_size() {
-    let Some(corpus) = fixtures() else {
+    let Some((corpus, dir)) = setup() else {
         return;
     };
-    let dir = temp_dir("init");
-    let mut j = job(&corpus, dir.join("base.safetensors"));
-    j.epochs = Some(1);
+    let j = job(&corpus, dir.path().join("base.safetensors"), 1);
     let (_, base) = train(&j);
     let base = Model::from_bytes(&base).unwrap();
-    let mut tune = job(&corpus, dir.join("tuned.safetensors"));
-    tune.epochs = Some(1);
-    tune.init = Some(dir.join("base.safetensors"));
+    let mut tune = job(&corpus, dir.path().join("tuned.safetensors"), 1);
+    tune.init = Some(dir.path().join("base.safetensors"));
     // The recipe asks for another size; the initial model's wins.
     tune.recipe.hidden = 16;
     let (_, tuned) = train(&tune);
@@ -222,18 +212,15 @@ fn init_fine_tunes_keeping_features_normalisation_and_size() {
         .as_str()
         .unwrap();
     assert!(from.contains("base.safetensors"), "{from}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn phone_targets_make_a_phone_model() {
-    let Some(corpus) = fixtures() else {
+    let Some((corpus, dir)) = setup() else {
         return;
     };
-    let dir = temp_dir("phones");
-    let mut j = job(&corpus, dir.join("phones.safetensors"));
+    let mut j = job(&corpus, dir.path().join("phones.safetensors"), 1);
     j.outputs = ModelOutputs::Phones;
-    j.epochs = Some(1);
     let (report, bytes) = train(&j);
     assert_eq!(report.train.files, 4);
     let model = Model::from_bytes(&bytes).unwrap();
@@ -241,5 +228,4 @@ fn phone_targets_make_a_phone_model() {
     assert_eq!(model.weights().classes, 40);
     let description = model.metadata().provenance["description"].as_str().unwrap();
     assert!(description.contains("phone model"), "{description}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
