@@ -60,14 +60,8 @@ fn tiny_recipe() -> Recipe {
         batch_size: 4,
         max_epochs: 3,
         patience: 10,
-        chunk_steps: None,
         grad_clip: Some(5.0),
-        augment: None,
-        weight_average: None,
-        label_smoothing: 0.0,
-        mouth_class_loss: 0.0,
-        bidirectional: false,
-        prior_matching: false,
+        ..Recipe::paper()
     }
 }
 
