@@ -1,22 +1,30 @@
 #!/usr/bin/env bash
-# Reproduces the built-in model and the figures quoted for it in the README.
+# Reproduces a built-in lip-sync model and the figures quoted for it in the README:
+#   tools/train-default-model.sh           the live model   (recipe default -> models/default.safetensors)
+#   tools/train-default-model.sh offline   the offline model (recipe offline -> models/offline.safetensors)
 #   1. the train-split model: train speakers only, dev speakers' train/ sentences for validation;
 #   2. its dev figures next to Rhubarb 1.14's on the same 108 files (dev speakers' eval/);
 #   3. the shipped model: the same recipe retrained on every shared speaker (as the corpus README
-#      allows), written to models/default.safetensors and embedded by the next build.
+#      allows), written to models/ and embedded by the next build.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+recipe=${1:-default}
+case $recipe in
+  default) model=default ;;
+  offline) model=offline ;;
+  *) echo "usage: $0 [default|offline]" >&2; exit 2 ;;
+esac
 # shellcheck source=tools/training-env.sh
-source tools/training-env.sh target/default-model
+source tools/training-env.sh "target/$model-model"
 
-time $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
-  --seed 1 --cache "$out/cache" -o "$out/trainsplit.safetensors" --force
+time $mp train "$corpus/train" --recipe "$recipe" --speakers SF1,SF2,TF1,SM1,TM1,TM2 \
+  --val-speakers TF2,SM2 --seed 1 --cache "$out/cache" -o "$out/trainsplit.safetensors" --force
 $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2 \
   --compare "$shared/reference/rhubarb/vcc2016/sphinx/eval" \
   --compare "$shared/reference/rhubarb/vcc2016/dialog/eval" \
   --compare "$shared/reference/rhubarb/vcc2016/phonetic/eval" | tee "$out/trainsplit-eval.txt"
 
-time $mp train "$corpus" --seed 1 --cache "$out/cache" -o "$out/all.safetensors" --force
-cp "$out/all.safetensors" models/default.safetensors
-echo "models/default.safetensors updated; rebuild to embed it"
+time $mp train "$corpus" --recipe "$recipe" --seed 1 --cache "$out/cache" -o "$out/all.safetensors" --force
+cp "$out/all.safetensors" "models/$model.safetensors"
+echo "models/$model.safetensors updated; rebuild to embed it"

@@ -235,8 +235,9 @@ fn frames(lines: &[Value]) -> Vec<Viseme> {
         .collect()
 }
 
-/// The visemes `live --input FILE --fast --json` (exactly what `sync` computes) gives for `file`.
-fn offline(file: &Path) -> Vec<Viseme> {
+/// The visemes `live --input FILE --fast --json` (exactly what `sync --live-model` computes)
+/// gives for `file`.
+fn live_from_file(file: &Path) -> Vec<Viseme> {
     let out = common::mouthpiece(&["live", "--input", arg(file), "--fast", "--json", "--quiet"]);
     assert!(out.status.success(), "{}", common::stderr(&out));
     let lines: Vec<Value> = String::from_utf8(out.stdout)
@@ -268,7 +269,7 @@ fn best_agreement(captured: &[Viseme], wanted: &[Viseme]) -> (f64, usize) {
 /// engine resamples and downmixes), the frames are those of the file itself.
 #[test]
 fn any_device_rate_and_channel_count_gives_the_files_frames() {
-    let wanted = offline(&clip());
+    let wanted = live_from_file(&clip());
     for (rate, channels) in [(16_000, 1), (44_100, 2), (48_000, 1), (48_000, 2)] {
         let Some(pulse) = Pulse::start(rate, channels) else {
             return;
@@ -423,7 +424,8 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
             let cues = tmp
                 .path()
                 .join(format!("{}-{}.tsv", it.speaker, it.sentence));
-            let out = common::mouthpiece(&["sync", arg(&it.audio), "-o", arg(&cues)]);
+            let out =
+                common::mouthpiece(&["sync", "--live-model", arg(&it.audio), "-o", arg(&cues)]);
             assert!(out.status.success(), "{}", common::stderr(&out));
             c.add(&score_tracks(
                 r,
@@ -448,7 +450,7 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
             let delayed = tmp.path().join(format!("dev-{k}.wav"));
             let delay = k * 16_000 / (PHASES * FPS);
             concatenate(&items, &delayed, delay);
-            let track = offline(&delayed);
+            let track = live_from_file(&delayed);
             (best_agreement(&captured, &track).0, delay, score(&track))
         })
         .fold((0.0, 0, 0.0), |best, x| if x.0 > best.0 { x } else { best });
@@ -467,7 +469,7 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
 }
 
 /// What a delay of the audio within a frame costs, without a sound server: the accuracy test's
-/// concatenation through `sync` (as `live --input --fast`) delayed by 0 to 333 samples (a
+/// concatenation through `live --input --fast` (= `sync --live-model`) delayed by 0 to 333 samples (a
 /// half frame), scored on the references' frame grid. Run by hand (the figures in
 /// docs/live.md): `cargo test --release -p mouthpiece --test pulse_cli -- --ignored --nocapture`.
 #[test]
@@ -483,7 +485,7 @@ fn a_start_delay_within_a_frame_costs_accuracy() {
     let accuracy = |delay: usize| {
         let path = tmp.path().join(format!("dev-{delay}.wav"));
         let (_, starts) = concatenate(&items, &path, delay);
-        best_offset_score(&offline(&path), &references, &starts)
+        best_offset_score(&live_from_file(&path), &references, &starts)
     };
     let figures: Vec<(usize, f64)> = [0, 1, 40, 80, 111, 222, 333]
         .into_iter()

@@ -288,3 +288,60 @@ fn ntsc_rates_are_written_on_their_exact_frame_grid() {
     expected.push(format!("{end} X"));
     assert_eq!(sync("29.97", "dat"), expected.join("\n") + "\n");
 }
+
+/// `sync` runs the built-in offline model when the build has one, `sync --live-model` the live
+/// model, whose cues are those of `live --input FILE --fast`; `info` tells them apart.
+#[test]
+fn sync_runs_the_offline_model_and_the_live_one_on_request() {
+    let offline_info = mouthpiece(&["info", "--offline", "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&offline_info.stdout).unwrap_or_default();
+    if json["kind"] != "offline" {
+        eprintln!("skipped: no offline model is built into this binary");
+        return;
+    }
+    assert_eq!(json["latency_ms"], serde_json::Value::Null);
+    let live_info: serde_json::Value =
+        serde_json::from_slice(&mouthpiece(&["info", "--json"]).stdout).unwrap();
+    assert_eq!(live_info["kind"], "live");
+    let clip = fixture("librivox/austen-0870.flac");
+    let models = fixtures().join("../models");
+    let cues = |extra: &[&str]| {
+        let out = mouthpiece(&[&["sync", arg(&clip)], extra].concat());
+        assert!(out.status.success(), "{}", stderr(&out));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let offline = cues(&[]);
+    let live = cues(&["--live-model"]);
+    assert_eq!(
+        offline,
+        cues(&["-m", arg(&models.join("offline.safetensors"))])
+    );
+    assert_eq!(
+        live,
+        cues(&["-m", arg(&models.join("default.safetensors"))])
+    );
+    assert_ne!(offline, live);
+
+    let out = mouthpiece(&["live", "--input", arg(&clip), "--fast", "--json", "--quiet"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let starts: Vec<(f64, String)> = live
+        .lines()
+        .map(|l| {
+            let (t, shape) = l.split_once('\t').unwrap();
+            (t.parse().unwrap(), shape.to_string())
+        })
+        .collect();
+    let mut frames = 0;
+    for line in String::from_utf8(out.stdout).unwrap().lines() {
+        let event: serde_json::Value = serde_json::from_str(line).unwrap();
+        if event["type"] != "viseme" {
+            continue;
+        }
+        // The cue showing at the frame's start, in TSV's centiseconds.
+        let t = (event["time"].as_f64().unwrap() * 100.0).round() / 100.0;
+        let (_, shape) = starts.iter().rev().find(|(s, _)| *s <= t + 1e-9).unwrap();
+        assert_eq!(shape, event["viseme"].as_str().unwrap(), "frame at {t} s");
+        frames += 1;
+    }
+    assert!(frames > 100, "{frames} frames");
+}
