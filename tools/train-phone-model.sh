@@ -4,15 +4,15 @@
 #      validation (the model transcript-mode figures on dev are quoted from);
 #   2. the shipped model: the same recipe on every shared speaker (as the corpus README allows),
 #      written to models/phones.safetensors and embedded by the next build.
-# The recipe is `default` with phone targets (40 classes: silence + CMUdict's 39 phones, from the
-# TextGrids' phones tiers) and a temporal shift of 12 steps: files have no latency limit, and the
-# aligner gains from the longer look-ahead.
+# The recipe is `offline` (bidirectional: files have no latency limit) with phone targets
+# (40 classes: silence + CMUdict's 39 phones, from the TextGrids' phones tiers); it classifies
+# 75.9% of the validation steps where the unidirectional model with a 12-step shift managed 69.2%.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=tools/training-env.sh
 source tools/training-env.sh target/phone-model
-recipe=(--targets phones --set shift=12 --seed 1 --cache "$out/cache")
+recipe=(--recipe offline --targets phones --seed 1 --cache "$out/cache")
 
 time $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
   "${recipe[@]}" -o "$out/trainsplit.safetensors" --force
