@@ -2,7 +2,7 @@
 # Tests Mouthpiece's embeddings (run by tools/test.sh):
 # - the C library: installs it with tools/install-c.sh into a scratch prefix, compiles the C
 #   example (crates/mouthpiece-capi/examples/sync.c) with cc through pkg-config, shared and
-#   static, checks that its cues equal `mouthpiece sync`'s for the bundled clip, and runs it
+#   static, checks that its cues equal `mouthpiece sync --live-model`'s for the bundled clip, and runs it
 #   under valgrind (create -> push -> finish -> destroy, decoding and writing included);
 # - the Python package: a virtualenv (target/bindings-venv) with the pinned maturin, pytest and
 #   NumPy of bindings/python/requirements-test.txt, the wheel built with maturin into the
@@ -47,7 +47,8 @@ trap 'rm -rf "$work"' EXIT
 
 # --- C -------------------------------------------------------------------------------------
 cargo build --release -p mouthpiece -p mouthpiece-capi >&2
-"$target/release/mouthpiece" sync -q "$clip" >"$work/cli.tsv"
+# The bindings' built-in model is the live one (they stream): compare with sync's live model.
+"$target/release/mouthpiece" sync --live-model -q "$clip" >"$work/cli.tsv"
 tools/install-c.sh "$work/prefix"
 export PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig${PKG_CONFIG_PATH:+:$PKG_CONFIG_PATH}"
 example=crates/mouthpiece-capi/examples/sync.c
@@ -60,12 +61,12 @@ cc -std=c99 -Wall -Wextra -Werror "$example" $(pkg-config --cflags mouthpiece) \
   "$work/prefix/lib/libmouthpiece.a" $(pkg-config --static --libs-only-l mouthpiece | sed 's/-lmouthpiece//') \
   -o "$work/sync-static"
 
-same_cues() { # PROGRAM [ARGS...]: its stdout equals `mouthpiece sync`'s
+same_cues() { # PROGRAM [ARGS...]: its stdout equals `mouthpiece sync --live-model`'s
   "$@" >"$work/out.tsv" 2>"$work/err.log" || { cat "$work/err.log" >&2; return 1; }
   diff "$work/cli.tsv" "$work/out.tsv" >&2
 }
-check "C example, streamed in 10 ms blocks, prints mouthpiece sync's cues" same_cues "$work/sync" "$clip"
-check "C example, mp_sync_file, prints mouthpiece sync's cues" same_cues "$work/sync" --offline "$clip"
+check "C example, streamed in 10 ms blocks, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" "$clip"
+check "C example, mp_sync_file, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" --offline "$clip"
 check "C example linked statically" same_cues "$work/sync-static" "$clip"
 header_is_cxx() { # the header compiles as C++ (extern "C"), for C++ hosts
   # shellcheck disable=SC2046

@@ -38,13 +38,13 @@ def test_sync_prints_the_clis_first_cues():
 
 def test_sync_writes_every_format_as_the_cli_does(cli):
     cues = mouthpiece.sync(CLIP)
-    assert mouthpiece.to_tsv(cues) == cli("sync", "-q", str(CLIP))
-    assert mouthpiece.to_json(cues, sound_file=CLIP.name) == cli("sync", "-q", "-f", "json", str(CLIP))
-    assert mouthpiece.to_xml(cues, sound_file=CLIP.name) == cli("sync", "-q", "-f", "xml", str(CLIP))
+    assert mouthpiece.to_tsv(cues) == cli("sync", "--live-model", "-q", str(CLIP))
+    assert mouthpiece.to_json(cues, sound_file=CLIP.name) == cli("sync", "--live-model", "-q", "-f", "json", str(CLIP))
+    assert mouthpiece.to_xml(cues, sound_file=CLIP.name) == cli("sync", "--live-model", "-q", "-f", "xml", str(CLIP))
     letters = mouthpiece.sync(CLIP, fps=30, viseme_set="rhubarb")
-    expected = cli("sync", "-q", "-f", "dat", "--fps", "30", "--set", "rhubarb", "--dat-preston-blair", str(CLIP))
+    expected = cli("sync", "--live-model", "-q", "-f", "dat", "--fps", "30", "--set", "rhubarb", "--dat-preston-blair", str(CLIP))
     assert mouthpiece.to_dat(letters, fps=30, preston_blair=True) == expected
-    assert mouthpiece.to_tsv(letters) == cli("sync", "-q", "--fps", "30", "--set", "rhubarb", str(CLIP))
+    assert mouthpiece.to_tsv(letters) == cli("sync", "--live-model", "-q", "--fps", "30", "--set", "rhubarb", str(CLIP))
 
 
 def test_streaming_in_10_ms_blocks_gives_the_files_cues():
@@ -87,6 +87,13 @@ def test_a_48k_stream_matches_the_48k_array():
     events += stream.finish()
     assert cues_of_events(events) == starts(mouthpiece.sync(up, sample_rate=48000))
     assert stream.latency_ms > mouthpiece.Model.builtin().latency_ms
+
+
+def test_an_offline_model_file_syncs_files_as_the_cli_does(cli):
+    offline = mouthpiece.Model.load(ROOT / "models" / "offline.safetensors")
+    assert mouthpiece.to_tsv(mouthpiece.sync(CLIP, model=offline)) == cli("sync", "-q", str(CLIP))
+    with pytest.raises(mouthpiece.MouthpieceError, match="offline"):
+        mouthpiece.LipSync(model=offline)
 
 
 def test_models_load_from_files_and_the_builtin_one():
@@ -202,6 +209,6 @@ def test_examples_run(example, cli):
         check=True, capture_output=True, text=True,
     ).stdout
     if example == "sync_file.py":
-        assert out == cli("sync", "-q", "--set", "rhubarb", str(CLIP))
+        assert out == cli("sync", "--live-model", "-q", "--set", "rhubarb", str(CLIP))
     else:
         assert out.splitlines()[1].split()[:3] == ["0.208", "s", "Ah"]
