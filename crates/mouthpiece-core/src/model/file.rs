@@ -133,6 +133,35 @@ impl Model {
         safetensors::serialize(views, Some(info)).expect("in-memory serialisation cannot fail")
     }
 
+    /// The file's tensors: name, values and shape (the shape the metadata implies).
+    fn tensors(&self) -> Vec<(&'static str, &[f32], Vec<usize>)> {
+        let w = &self.weights;
+        let (f, h, c) = (w.input, w.hidden, w.classes);
+        let mut parts = vec![
+            ("norm.mean", &self.norm_mean[..], vec![f]),
+            ("norm.std", &self.norm_std, vec![f]),
+            ("lstm.weight_ih", &w.weight_ih, vec![4 * h, f]),
+            ("lstm.weight_hh", &w.weight_hh, vec![4 * h, h]),
+            ("lstm.bias_ih", &w.bias_ih, vec![4 * h]),
+            ("lstm.bias_hh", &w.bias_hh, vec![4 * h]),
+            (
+                "output.weight",
+                &w.output_weight,
+                vec![c, w.directions() * h],
+            ),
+            ("output.bias", &w.output_bias, vec![c]),
+        ];
+        if let Some(r) = &w.reverse {
+            parts.extend([
+                ("lstm_reverse.weight_ih", &r.weight_ih[..], vec![4 * h, f]),
+                ("lstm_reverse.weight_hh", &r.weight_hh, vec![4 * h, h]),
+                ("lstm_reverse.bias_ih", &r.bias_ih, vec![4 * h]),
+                ("lstm_reverse.bias_hh", &r.bias_hh, vec![4 * h]),
+            ]);
+        }
+        parts
+    }
+
     /// Checks the invariants the engine relies on.
     pub(super) fn validate(&self) -> Result<(), ModelError> {
         let m = &self.metadata;
@@ -202,37 +231,6 @@ fn check_outputs(m: &ModelMetadata) -> Result<ModelOutputs, ModelError> {
         )));
     }
     Ok(outputs)
-}
-
-impl Model {
-    /// The file's tensors: name, values and shape (the shape the metadata implies).
-    fn tensors(&self) -> Vec<(&'static str, &[f32], Vec<usize>)> {
-        let w = &self.weights;
-        let (f, h, c) = (w.input, w.hidden, w.classes);
-        let mut parts = vec![
-            ("norm.mean", &self.norm_mean[..], vec![f]),
-            ("norm.std", &self.norm_std, vec![f]),
-            ("lstm.weight_ih", &w.weight_ih, vec![4 * h, f]),
-            ("lstm.weight_hh", &w.weight_hh, vec![4 * h, h]),
-            ("lstm.bias_ih", &w.bias_ih, vec![4 * h]),
-            ("lstm.bias_hh", &w.bias_hh, vec![4 * h]),
-            (
-                "output.weight",
-                &w.output_weight,
-                vec![c, w.directions() * h],
-            ),
-            ("output.bias", &w.output_bias, vec![c]),
-        ];
-        if let Some(r) = &w.reverse {
-            parts.extend([
-                ("lstm_reverse.weight_ih", &r.weight_ih[..], vec![4 * h, f]),
-                ("lstm_reverse.weight_hh", &r.weight_hh, vec![4 * h, h]),
-                ("lstm_reverse.bias_ih", &r.bias_ih, vec![4 * h]),
-                ("lstm_reverse.bias_hh", &r.bias_hh, vec![4 * h]),
-            ]);
-        }
-        parts
-    }
 }
 
 fn check_lengths(model: &Model) -> Result<(), ModelError> {
