@@ -9,13 +9,14 @@
 //! softmax's normalisation, so the offsets are a per-viseme prior correction that the model
 //! file carries in its output bias: nothing changes in the engine.
 
-use candle_core::Result;
+use crate::error::Result;
 use mouthpiece_core::decision::decide;
 use mouthpiece_core::model::lstm::softmax;
 use mouthpiece_core::NUM_VISEMES;
 
-use crate::batch::{build_batch, plan_eval, segments};
+use crate::batch::segments;
 use crate::network::Network;
+use crate::trainer::for_each_eval_batch;
 use crate::Dataset;
 
 /// Rounds of the fixed-point iteration; it settles in well under this many.
@@ -79,21 +80,17 @@ fn validation_logits(
     data: &Dataset,
     shift: usize,
 ) -> Result<(Vec<[f32; NUM_VISEMES]>, Vec<usize>)> {
-    let segs = segments(data, None);
     let (mut logits, mut targets) = (Vec::new(), Vec::new());
-    for members in plan_eval(&segs, 16) {
-        let batch = build_batch(data, &segs, &members, shift, NUM_VISEMES, 0.0)?;
-        let values = net
-            .forward(&batch.inputs, &batch.lengths, None, false)?
-            .flatten_all()?
-            .to_vec1::<f32>()?;
+    for_each_eval_batch(net, data, &segments(data, None), shift, |batch, out| {
+        let values = out.flatten_all()?.to_vec1::<f32>()?;
         for (row, &t) in values.chunks_exact(NUM_VISEMES).zip(&batch.targets) {
             if let Ok(t) = usize::try_from(t) {
                 logits.push(row.try_into().expect("rows have 12 values"));
                 targets.push(t);
             }
         }
-    }
+        Ok(())
+    })?;
     Ok((logits, targets))
 }
 

@@ -338,15 +338,31 @@ pub fn evaluate(
     shift: usize,
 ) -> Result<(f64, f64)> {
     let (mut loss_sum, mut correct, mut scored) = (0.0, 0usize, 0usize);
-    for members in plan_eval(segs, EVAL_BATCH) {
-        let batch = build_batch(data, segs, &members, shift, net.classes(), 0.0)?;
-        let logits = net.forward(&batch.inputs, &batch.lengths, None, false)?;
-        let loss = weighted_cross_entropy(&logits, &batch.loss_weights)?.to_scalar::<f32>()?;
+    for_each_eval_batch(net, data, segs, shift, |batch, logits| {
+        let loss = weighted_cross_entropy(logits, &batch.loss_weights)?.to_scalar::<f32>()?;
         loss_sum += f64::from(loss) * batch.scored as f64;
         let values = logits.flatten_all()?.to_vec1::<f32>()?;
         correct += count_correct(&values, net.classes(), &batch.targets);
         scored += batch.scored;
-    }
+        Ok(())
+    })?;
     let n = scored.max(1) as f64;
     Ok((loss_sum / n, correct as f64 / n))
+}
+
+/// Runs `net` without dropout over `segs` in deterministic batches, handing each batch and its
+/// logits to `visit` (validation and [`crate::calibrate`]).
+pub fn for_each_eval_batch(
+    net: &Network,
+    data: &Dataset,
+    segs: &[Segment],
+    shift: usize,
+    mut visit: impl FnMut(&Batch, &Tensor) -> Result<()>,
+) -> Result<()> {
+    for members in plan_eval(segs, EVAL_BATCH) {
+        let batch = build_batch(data, segs, &members, shift, net.classes(), 0.0)?;
+        let logits = net.forward(&batch.inputs, &batch.lengths, None, false)?;
+        visit(&batch, &logits)?;
+    }
+    Ok(())
 }
