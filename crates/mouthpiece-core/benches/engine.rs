@@ -1,8 +1,8 @@
 //! Engine cost: one 10 ms hop of one stream, and offline throughput.
 //!
 //! `cargo bench -p mouthpiece-core --bench engine`. Models of the paper's size (200 hidden) and
-//! the built-in model's (256 hidden), d = 6, with seeded weights: inference cost does not depend
-//! on the weights' values.
+//! the built-in live model's (256 hidden), d = 6, and offline the built-in offline model's (256
+//! hidden each way), with seeded weights: inference cost does not depend on the weights' values.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use mouthpiece_core::features::synth::speech_like;
@@ -42,9 +42,13 @@ fn offline(c: &mut Criterion) {
     let mut group = c.benchmark_group("offline");
     group.sample_size(10);
     group.throughput(Throughput::Elements(seconds as u64));
-    for hidden in HIDDEN_SIZES {
-        let model = Model::seeded(hidden, 6, 1);
-        let name = format!("10 s of audio, one core, {hidden} hidden (elements = audio seconds)");
+    let live = HIDDEN_SIZES.map(|hidden| (format!("{hidden} hidden"), Model::seeded(hidden, 6, 1)));
+    let offline = (
+        "offline, 2 × 256 hidden".to_string(),
+        Model::seeded_offline(256, 1),
+    );
+    for (size, model) in live.into_iter().chain([offline]) {
+        let name = format!("10 s of audio, one core, {size} (elements = audio seconds)");
         group.bench_function(name, |b| {
             b.iter_batched(
                 || audio.clone(),

@@ -10,6 +10,8 @@
 //! An offline (bidirectional) model cannot stream: [`sync_samples`] runs it over the whole
 //! recording through [`crate::posteriors`] and then the same decision and filter.
 
+use std::sync::Arc;
+
 use crate::decision::decide;
 use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
@@ -123,7 +125,7 @@ pub struct LipSync {
 
 /// Everything after feature extraction, split out so the extractor's callback can borrow it.
 struct Decoder {
-    lstm: Lstm,
+    lstm: Arc<Lstm>,
     state: LstmState,
     mean: Vec<f32>,
     inv_std: Vec<f32>,
@@ -233,7 +235,7 @@ pub fn check_runnable(model: &Model, config: EngineConfig) -> Result<(), EngineE
 
 impl Decoder {
     fn new(model: &Model, animator: Animator) -> Self {
-        let lstm = Lstm::new(model.weights());
+        let lstm = Arc::clone(model.lstm());
         let dim = lstm.input_size();
         Decoder {
             state: lstm.new_state(),

@@ -9,7 +9,7 @@
 
 use crate::features::{extract_features, FeatureConfigError};
 use crate::model::lstm::softmax;
-use crate::model::{Lstm, Model};
+use crate::model::Model;
 
 /// Class probabilities, one row per 10 ms step.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +55,7 @@ pub(crate) fn posteriors_with_tail(
             *x = (*x - m) * s;
         }
     }
-    let lstm = Lstm::new(model.weights());
+    let lstm = model.lstm();
     let classes = lstm.classes();
     let logits = lstm.run(&features.data);
     let mut probs = vec![0.0; steps * classes];

@@ -3,10 +3,12 @@
 //!
 //! Weights follow PyTorch's `nn.LSTM` layout (gates in the order input, forget, cell, output), so
 //! models trained elsewhere can be imported unchanged. At load time the input and recurrent
-//! matrices are fused and transposed into one `[F + H, 4H]` matrix over the concatenated
-//! `[x; h]`, so a step is a single matrix-vector product computed as a sum of scaled columns:
-//! the inner loop runs over 4H contiguous gate values with no reduction, which the compiler
-//! vectorises, and the summation order is fixed, so results repeat exactly.
+//! matrices are fused over the concatenated `[x; h]`, so a step is a single matrix-vector
+//! product computed as a sum of scaled columns: each gate unit's accumulator adds its weight
+//! times `[x; h][c]` for c in order, with no reduction, which the compiler vectorises, and the
+//! summation order is fixed, so results repeat exactly. The fused matrix is stored in blocks of
+//! [`ROW_BLOCK`] gate units, each block's columns one after another, so a step reads the weights
+//! front to back while a block's accumulators stay in registers.
 
 /// The weights of the LSTM and its linear output layer, as stored in a model file.
 #[derive(Debug, Clone, PartialEq)]
@@ -139,8 +141,11 @@ pub struct Lstm {
 struct Cell {
     input: usize,
     hidden: usize,
-    /// `[F + H, 4H]`: row c holds the weights of input `[x; h][c]` for every gate unit.
-    gates_weight_t: Vec<f32>,
+    /// `[blocks, F + H, ROW_BLOCK]`: block b, column c holds the weights of input `[x; h][c]`
+    /// for gate units `b·ROW_BLOCK ..`; the gate units are padded with zero weights to whole
+    /// blocks.
+    gates_weight: Vec<f32>,
+    /// `[padded 4H]`, zero past 4H.
     gates_bias: Vec<f32>,
 }
 
@@ -239,25 +244,21 @@ impl Lstm {
 
 impl Cell {
     fn new(f: usize, h: usize, w: &DirectionWeights) -> Self {
-        let mut gates_weight_t = vec![0.0; (f + h) * 4 * h];
-        for row in 0..4 * h {
-            for c in 0..f {
-                gates_weight_t[c * 4 * h + row] = w.weight_ih[row * f + c];
-            }
-            for c in 0..h {
-                gates_weight_t[(f + c) * 4 * h + row] = w.weight_hh[row * h + c];
-            }
-        }
-        let gates_bias = w
+        let gates_weight = blocked_layout(4 * h, f + h, |row, c| match c < f {
+            true => w.weight_ih[row * f + c],
+            false => w.weight_hh[row * h + c - f],
+        });
+        let mut gates_bias: Vec<f32> = w
             .bias_ih
             .iter()
             .zip(&w.bias_hh)
             .map(|(a, b)| a + b)
             .collect();
+        gates_bias.resize(padded_rows(4 * h), 0.0);
         Cell {
             input: f,
             hidden: h,
-            gates_weight_t,
+            gates_weight,
             gates_bias,
         }
     }
@@ -266,7 +267,7 @@ impl Cell {
         LstmState {
             xh: vec![0.0; self.input + self.hidden],
             cell: vec![0.0; self.hidden],
-            gates: vec![0.0; 4 * self.hidden],
+            gates: vec![0.0; padded_rows(4 * self.hidden)],
         }
     }
 
@@ -275,7 +276,7 @@ impl Cell {
         let (f, h) = (self.input, self.hidden);
         state.xh[..f].copy_from_slice(x);
         state.gates.copy_from_slice(&self.gates_bias);
-        add_scaled_columns(&mut state.gates, &self.gates_weight_t, &state.xh);
+        add_scaled_columns(&mut state.gates, &self.gates_weight, &state.xh);
         let (i_f, g_o) = state.gates.split_at(2 * h);
         let (i, fg) = i_f.split_at(h);
         let (g, o) = g_o.split_at(h);
@@ -318,50 +319,68 @@ pub fn tanh(x: f32) -> f32 {
     1.0 - 2.0 / ((2.0 * x).exp() + 1.0)
 }
 
-/// `acc += Σ_c columns[c] · x[c]`, columns in order. Each accumulator sees the same operations
-/// in the same order whatever the vector width, so the AVX2 path (taken where the CPU has it)
+/// Gate units per block of the fused weights: 64 accumulators are eight AVX registers, enough
+/// independent additions in flight to hide their latency while leaving registers for the
+/// weights.
+const ROW_BLOCK: usize = 64;
+
+/// `rows` rounded up to whole blocks.
+fn padded_rows(rows: usize) -> usize {
+    rows.div_ceil(ROW_BLOCK) * ROW_BLOCK
+}
+
+/// The weights `weight(row, column)` of a `rows × columns` matrix in blocks of [`ROW_BLOCK`]
+/// rows, each block's columns one after another (rows padded with zeros to whole blocks).
+fn blocked_layout(rows: usize, columns: usize, weight: impl Fn(usize, usize) -> f32) -> Vec<f32> {
+    let mut blocked = vec![0.0; padded_rows(rows) * columns];
+    for row in 0..rows {
+        let (block, lane) = (row / ROW_BLOCK, row % ROW_BLOCK);
+        for c in 0..columns {
+            blocked[(block * columns + c) * ROW_BLOCK + lane] = weight(row, c);
+        }
+    }
+    blocked
+}
+
+/// `acc += Σ_c columns[c] · x[c]`, columns in order, over weights laid out as in
+/// [`Cell::gates_weight`] (`acc` has whole blocks). Each accumulator sees the same operations in
+/// the same order whatever the vector width, so the AVX2 path (taken where the CPU has it)
 /// gives bit-identical results to the baseline one; no fused multiply-add is used for the same
 /// reason.
-fn add_scaled_columns(acc: &mut [f32], columns: &[f32], x: &[f32]) {
+fn add_scaled_columns(acc: &mut [f32], blocked: &[f32], x: &[f32]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2, checked just above.
-        unsafe { add_scaled_columns_avx2(acc, columns, x) };
+        unsafe { add_scaled_columns_avx2(acc, blocked, x) };
         return;
     }
-    add_scaled_columns_portable(acc, columns, x);
+    add_scaled_columns_portable(acc, blocked, x);
 }
 
-/// Rows are processed in blocks small enough for their accumulators to stay in registers
-/// across all columns, so each multiply-add costs one load of a weight and nothing else.
+/// A block's accumulators stay in registers across all columns, and its weights are read
+/// front to back, so each multiply-add costs one sequential load of a weight and nothing else.
 #[inline(always)]
-fn add_scaled_columns_portable(acc: &mut [f32], columns: &[f32], x: &[f32]) {
-    const BLOCK: usize = 32;
-    let rows = acc.len();
-    let mut start = 0;
-    while start + BLOCK <= rows {
-        let mut block = [0.0f32; BLOCK];
-        block.copy_from_slice(&acc[start..start + BLOCK]);
-        for (column, &xc) in columns.chunks_exact(rows).zip(x) {
-            let w = &column[start..start + BLOCK];
-            for k in 0..BLOCK {
-                block[k] += w[k] * xc;
+fn add_scaled_columns_portable(acc: &mut [f32], blocked: &[f32], x: &[f32]) {
+    let block_len = x.len() * ROW_BLOCK;
+    for (acc, weights) in acc
+        .chunks_exact_mut(ROW_BLOCK)
+        .zip(blocked.chunks_exact(block_len))
+    {
+        let mut sum = [0.0f32; ROW_BLOCK];
+        sum.copy_from_slice(acc);
+        for (w, &xc) in weights.chunks_exact(ROW_BLOCK).zip(x) {
+            for k in 0..ROW_BLOCK {
+                sum[k] += w[k] * xc;
             }
         }
-        acc[start..start + BLOCK].copy_from_slice(&block);
-        start += BLOCK;
-    }
-    for (column, &xc) in columns.chunks_exact(rows).zip(x) {
-        for (a, &w) in acc[start..].iter_mut().zip(&column[start..]) {
-            *a += w * xc;
-        }
+        acc.copy_from_slice(&sum);
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn add_scaled_columns_avx2(acc: &mut [f32], columns: &[f32], x: &[f32]) {
-    add_scaled_columns_portable(acc, columns, x);
+fn add_scaled_columns_avx2(acc: &mut [f32], blocked: &[f32], x: &[f32]) {
+    add_scaled_columns_portable(acc, blocked, x);
 }
 
 /// A dot product with eight independent accumulators, so the compiler can keep them in SIMD
@@ -570,15 +589,20 @@ mod tests {
             .map(|i| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5)
             .collect();
         let x: Vec<f32> = (0..cols).map(|i| (i as f32 * 0.3).sin()).collect();
-        let mut a = vec![0.25; rows];
-        let mut b = a.clone();
-        add_scaled_columns(&mut a, &w, &x);
+        let mut a = vec![0.25; padded_rows(rows)];
+        let mut b = vec![0.25; rows];
+        let blocked = blocked_layout(rows, cols, |row, c| w[c * rows + row]);
+        add_scaled_columns(&mut a, &blocked, &x);
         for (column, &xc) in w.chunks_exact(rows).zip(&x) {
             for (acc, &wc) in b.iter_mut().zip(column) {
                 *acc += wc * xc;
             }
         }
-        assert_eq!(a, b);
+        assert_eq!(a[..rows], b);
+        assert!(
+            a[rows..].iter().all(|&v| v == 0.25),
+            "padding stays as it was"
+        );
     }
 
     #[test]

@@ -28,6 +28,8 @@ pub mod lstm;
 pub use file::ModelError;
 pub use lstm::{DirectionWeights, Lstm, LstmState, LstmWeights};
 
+use std::sync::{Arc, OnceLock};
+
 use serde::{Deserialize, Serialize};
 
 use crate::features::FeatureConfig;
@@ -141,6 +143,9 @@ pub struct Model {
     norm_mean: Vec<f32>,
     norm_std: Vec<f32>,
     weights: LstmWeights,
+    /// The weights fused for inference, once, on first use; shared by every stream and file
+    /// the model runs.
+    lstm: OnceLock<Arc<Lstm>>,
 }
 
 impl Model {
@@ -156,6 +161,7 @@ impl Model {
             norm_mean,
             norm_std,
             weights,
+            lstm: OnceLock::new(),
         };
         model.validate()?;
         Ok(model)
@@ -209,6 +215,11 @@ impl Model {
     /// The LSTM and output layer.
     pub fn weights(&self) -> &LstmWeights {
         &self.weights
+    }
+
+    /// The inference form of [`Model::weights`].
+    pub fn lstm(&self) -> &Arc<Lstm> {
+        self.lstm.get_or_init(|| Arc::new(Lstm::new(&self.weights)))
     }
 
     /// Feature normalisation means, one per dimension.
