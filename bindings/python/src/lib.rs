@@ -133,7 +133,6 @@ fn sync(
         fps: fps.map(frame_rate).transpose()?.unwrap_or(Fps::from(24)),
         set: self::viseme_set(viseme_set)?,
         allow_incomplete,
-        keep_audio: false,
     };
     let synced = with_model(model, |model| {
         if let Ok(path) = path_or_array.extract::<PathBuf>() {

@@ -31,6 +31,8 @@ pub use numbers::{cardinal, number_words, ordinal, year};
 pub use posteriors::{PhonePosteriors, PosteriorError};
 pub use script::{Script, ScriptWord};
 
+use std::convert::Infallible;
+
 use mouthpiece_core::animator::{animate, merge_short_runs, AnimatorStyle, PhoneInterval};
 use mouthpiece_core::phones::PHONE_CLASSES;
 use mouthpiece_core::Viseme;
@@ -276,25 +278,45 @@ impl Alignment {
     /// alignment is credible, `audio_only[k]` in frames whose centre falls back; as many frames
     /// as `audio_only`, and still no viseme lasting a single frame.
     pub fn visemes(&self, audio_only: &[Viseme], fps: u32) -> Vec<Viseme> {
+        let given = || Ok::<_, Infallible>(audio_only.to_vec());
+        match self.visemes_with(audio_only.len(), fps, given) {
+            Ok(frames) => frames,
+            Err(never) => match never {},
+        }
+    }
+
+    /// [`Alignment::visemes`] of `frame_count` frames, asking `audio_only` for the audio-only
+    /// track only if some frame falls back: where the script fits everywhere, the audio-only
+    /// model need not run at all.
+    pub fn visemes_with<E>(
+        &self,
+        frame_count: usize,
+        fps: u32,
+        audio_only: impl FnOnce() -> Result<Vec<Viseme>, E>,
+    ) -> Result<Vec<Viseme>, E> {
         let falls_back = |k: usize| {
             let centre = (k as f64 + 0.5) / fps as f64;
             self.fallback
                 .iter()
                 .any(|r| r.start <= centre && centre < r.end)
         };
-        if self.phones.is_empty() || (0..audio_only.len()).all(falls_back) {
-            return audio_only.to_vec();
+        if self.phones.is_empty() || (0..frame_count).all(falls_back) {
+            return audio_only();
         }
+        let audio_only = match (0..frame_count).any(falls_back) {
+            true => audio_only()?,
+            false => Vec::new(),
+        };
         // The aligner's labels are all phone classes, so the animator knows them.
         let scripted = animate(&self.phone_intervals(), fps, AnimatorStyle::Default)
             .map(|track| track.frames)
             .unwrap_or_default();
-        let frames: Vec<Viseme> = (0..audio_only.len())
+        let frames: Vec<Viseme> = (0..frame_count)
             .map(|k| match falls_back(k) {
-                true => audio_only[k],
+                true => audio_only.get(k).copied().unwrap_or(Viseme::REST),
                 false => scripted.get(k).copied().unwrap_or(Viseme::REST),
             })
             .collect();
-        merge_short_runs(&frames, 2)
+        Ok(merge_short_runs(&frames, 2))
     }
 }

@@ -234,6 +234,37 @@ fn fallback_regions_take_the_audio_only_visemes() {
 }
 
 #[test]
+fn the_audio_only_track_is_asked_for_only_where_something_falls_back() {
+    let truth = truth("austen-0880");
+    let asked = std::cell::Cell::new(0);
+    let track = |a: &Alignment, frames: usize| {
+        a.visemes_with(frames, 24, || {
+            asked.set(asked.get() + 1);
+            Ok::<_, String>(vec![Viseme::F; frames])
+        })
+    };
+    // A credible script everywhere: the audio-only model need not run, and the track is the
+    // one `visemes` gives with any audio-only track.
+    let fits = aligned(&script_of("austen-0880"), &oracle(&truth));
+    assert!(fits.fallback.is_empty());
+    let frames = (fits.duration * 24.0) as usize;
+    assert_eq!(
+        track(&fits, frames).unwrap(),
+        fits.visemes(&vec![Viseme::F; frames], 24)
+    );
+    assert_eq!(asked.get(), 0);
+    // Part of it falls back: asked once, and its frames are used there.
+    let partial = aligned("he was not an ill young man", &oracle(&truth));
+    assert!(!partial.fallback.is_empty());
+    let mixed = track(&partial, frames).unwrap();
+    assert_eq!(asked.get(), 1);
+    assert_eq!(mixed, partial.visemes(&vec![Viseme::F; frames], 24));
+    // Its failure is the caller's error.
+    let failed = partial.visemes_with(frames, 24, || Err("the model failed".to_string()));
+    assert_eq!(failed, Err("the model failed".to_string()));
+}
+
+#[test]
 fn same_input_same_alignment() {
     let truth = truth("austen-0890");
     let probs = oracle(&truth);

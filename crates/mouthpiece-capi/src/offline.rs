@@ -124,7 +124,6 @@ pub extern "C" fn mp_sync_file(
             fps: frame_rate(fps),
             set: viseme_set(set)?,
             allow_incomplete: false,
-            keep_audio: false,
         };
         // SAFETY: NULL or a model from this library.
         let synced = match unsafe { model.as_ref() } {

@@ -1,8 +1,9 @@
 //! Audio through the engine into a cue track, as `mouthpiece sync` does it.
 //!
-//! The audio streams from the decoder into the engine block by block, so memory does not grow
-//! with the clip's length (only the cue list does, a few bytes per cue). An offline model reads
-//! the whole clip at once: its samples are kept (4 bytes per sample, 3.8 MB a minute).
+//! With a live model the audio streams from the decoder into the engine block by block, so
+//! memory does not grow with the clip's length (only the cue list does, a few bytes per cue).
+//! An offline model, and transcript mode, read the whole clip at once: [`Decoded`] keeps its
+//! samples (4 bytes per sample, 3.8 MB a minute).
 
 use std::path::Path;
 
@@ -22,10 +23,6 @@ pub struct SyncOptions {
     pub set: VisemeSet,
     /// Lip-sync the decodable part of a truncated or damaged file instead of refusing it.
     pub allow_incomplete: bool,
-    /// Keep the decoded 16 kHz samples and each output frame's viseme in [`Synced`], for
-    /// transcript mode (`sync --dialog` aligns the script to them afterwards); off, memory does
-    /// not grow with the clip.
-    pub keep_audio: bool,
 }
 
 impl Default for SyncOptions {
@@ -34,7 +31,6 @@ impl Default for SyncOptions {
             fps: Fps::from(24),
             set: VisemeSet::Ch12,
             allow_incomplete: false,
-            keep_audio: false,
         }
     }
 }
@@ -63,10 +59,43 @@ pub struct Synced {
     pub audio: AudioInfo,
     /// The cues, covering the whole clip.
     pub track: CueTrack,
-    /// With [`SyncOptions::keep_audio`]: the decoded samples (16 kHz mono); otherwise empty.
+}
+
+/// A clip decoded whole (16 kHz mono) and checked, for work that reads all of it at once: an
+/// offline model, transcript mode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decoded {
+    /// What decoding found.
+    pub audio: AudioInfo,
+    /// The samples, 4 bytes each (3.8 MB a minute).
     pub samples: Vec<f32>,
-    /// With [`SyncOptions::keep_audio`]: the viseme of every output frame; otherwise empty.
-    pub frames: Vec<Viseme>,
+    /// The name the cue track gives as its sound file.
+    pub sound_file: String,
+}
+
+impl Decoded {
+    /// Output frames of `fps` that start within the clip: as many as [`sync_frames`] gives.
+    pub fn frame_count(&self, fps: Fps) -> usize {
+        fps.frames_in(self.samples.len() as u64, TARGET_RATE) as usize
+    }
+
+    /// The cue track of `frames` (one viseme per output frame, from the first) in the options'
+    /// chart: a cue wherever the shape changes; silent audio is one rest cue, as the silence
+    /// warning promises.
+    pub fn track(&self, options: &SyncOptions, frames: &[Viseme]) -> CueTrack {
+        let set = options.set;
+        let mut cues = CueStarts::new(set);
+        if !self.audio.silent {
+            for (k, &viseme) in frames.iter().enumerate() {
+                cues.push_shape(options.fps.frame_start(k as u64), set.shape(viseme));
+            }
+        }
+        CueTrack::from_starts(
+            self.sound_file.clone(),
+            self.audio.duration_s,
+            cues.into_starts(),
+        )
+    }
 }
 
 /// Lip-syncs the audio file at `path` (any format and rate `mouthpiece sync` reads). The track's
@@ -99,68 +128,78 @@ pub fn sync_buffer(
 
 /// Lip-syncs what `decode` delivers: it hands 16 kHz mono blocks to the callback it is given
 /// and returns what it found ([`stream_audio`] or [`mouthpiece_io::audio::stream_reader`] do).
-/// A live model lip-syncs the blocks as they come; an offline model needs the whole clip, so
-/// its samples are gathered first.
+/// A live model lip-syncs the blocks as they come, so memory does not grow with the clip; an
+/// offline model needs the whole clip, so it is decoded first ([`decode_stream`]).
 pub fn sync_stream(
     model: &Model,
     options: &SyncOptions,
     sound_file: String,
     decode: impl FnOnce(&mut dyn FnMut(&[f32])) -> Result<AudioInfo, AudioError>,
 ) -> Result<Synced, SyncError> {
-    let config = EngineConfig {
-        fps: options.fps,
-        input_rate: TARGET_RATE,
-    };
-    let mut lipsync = match model.is_offline() {
-        true => None,
-        false => Some(LipSync::new(model, config)?),
-    };
-    let mut cues = CueStarts::new(options.set);
-    let (mut samples, mut frames) = (Vec::new(), Vec::new());
-    let keep = options.keep_audio || lipsync.is_none();
-    let mut on_event = |event: &VisemeEvent<'_>| {
-        cues.push(event);
-        if options.keep_audio {
-            frames.push(event.viseme);
-        }
-    };
-    let audio = decode(&mut |block| {
-        if keep {
-            samples.extend_from_slice(block);
-        }
-        if let Some(lipsync) = &mut lipsync {
-            lipsync.push(block, &mut on_event)
-        }
-    })?;
-    if audio.incomplete && !options.allow_incomplete {
-        return Err(SyncError::Incomplete {
-            reasons: incomplete_reasons(&audio),
+    if model.is_offline() {
+        let decoded = decode_stream(options, sound_file, decode)?;
+        let frames = sync_frames(model, options.fps, &decoded.samples)?;
+        let track = decoded.track(options, &frames);
+        return Ok(Synced {
+            audio: decoded.audio,
+            track,
         });
     }
-    match &mut lipsync {
-        Some(lipsync) => lipsync.finish(&mut on_event),
-        None => {
-            for event in sync_samples(model, config, &samples)? {
-                on_event(&event.as_event());
-            }
-        }
-    }
-    if !options.keep_audio {
-        samples = Vec::new();
-    }
+    let config = engine_config(options.fps);
+    let mut lipsync = LipSync::new(model, config)?;
+    let mut cues = CueStarts::new(options.set);
+    let mut on_event = |event: &VisemeEvent<'_>| cues.push(event);
+    let audio = decode(&mut |block| lipsync.push(block, &mut on_event))?;
+    check_complete(&audio, options)?;
+    lipsync.finish(&mut on_event);
     // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
-    let starts = if audio.silent {
-        vec![(0.0, options.set.shape(Viseme::REST))]
-    } else {
-        cues.into_starts()
+    let starts = match audio.silent {
+        true => vec![(0.0, options.set.shape(Viseme::REST))],
+        false => cues.into_starts(),
     };
     let track = CueTrack::from_starts(sound_file, audio.duration_s, starts);
-    Ok(Synced {
+    Ok(Synced { audio, track })
+}
+
+/// Decodes what `decode` delivers (as [`sync_stream`] takes it) whole, and checks it is
+/// complete unless the options allow otherwise.
+pub fn decode_stream(
+    options: &SyncOptions,
+    sound_file: String,
+    decode: impl FnOnce(&mut dyn FnMut(&[f32])) -> Result<AudioInfo, AudioError>,
+) -> Result<Decoded, SyncError> {
+    let mut samples = Vec::new();
+    let audio = decode(&mut |block| samples.extend_from_slice(block))?;
+    check_complete(&audio, options)?;
+    Ok(Decoded {
         audio,
-        track,
         samples,
-        frames,
+        sound_file,
     })
+}
+
+/// The viseme of every output frame of 16 kHz `samples`, from a live or an offline model; a
+/// live model gives what it gives streaming them.
+pub fn sync_frames(model: &Model, fps: Fps, samples: &[f32]) -> Result<Vec<Viseme>, SyncError> {
+    let events = sync_samples(model, engine_config(fps), samples)?;
+    Ok(events.iter().map(|e| e.viseme).collect())
+}
+
+fn engine_config(fps: Fps) -> EngineConfig {
+    EngineConfig {
+        fps,
+        input_rate: TARGET_RATE,
+    }
+}
+
+/// Refuses a truncated or damaged clip unless [`SyncOptions::allow_incomplete`].
+fn check_complete(audio: &AudioInfo, options: &SyncOptions) -> Result<(), SyncError> {
+    match audio.incomplete && !options.allow_incomplete {
+        true => Err(SyncError::Incomplete {
+            reasons: incomplete_reasons(audio),
+        }),
+        false => Ok(()),
+    }
 }
 
 /// The decoder's warnings about a damaged stream without what it does about them ("using what
@@ -194,9 +233,13 @@ impl CueStarts {
 
     /// Takes one output frame.
     pub fn push(&mut self, event: &VisemeEvent<'_>) {
-        let shape = self.set.shape(event.viseme);
+        self.push_shape(event.time, self.set.shape(event.viseme));
+    }
+
+    /// Takes one output frame's start and shape.
+    fn push_shape(&mut self, time: f64, shape: &'static str) {
         if self.starts.last().is_none_or(|&(_, prev)| prev != shape) {
-            self.starts.push((event.time, shape));
+            self.starts.push((time, shape));
         }
     }
 

@@ -12,8 +12,10 @@ use clap::Args;
 use mouthpiece_core::{check_runnable, EngineConfig, Fps, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{stream_audio, stream_reader, AudioError, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
-use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
-use mouthpiece_sync::{sync_stream, SyncError, SyncOptions};
+use mouthpiece_io::cues::{write_cues, CueFormat, WriteOptions};
+use mouthpiece_sync::{
+    decode_stream, sync_frames, sync_stream, Decoded, SyncError, SyncOptions, Synced,
+};
 use rayon::prelude::*;
 
 use crate::exit::usage;
@@ -137,8 +139,6 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
         fps: args.fps,
         set: args.set,
         allow_incomplete: args.allow_incomplete,
-        // Transcript mode aligns the whole file at the end: it needs the samples and frames.
-        keep_audio: phone_model.is_some(),
     };
     let engine = EngineConfig {
         fps: args.fps,
@@ -445,60 +445,38 @@ fn sync_one(
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default(),
     };
-    let synced = match sync_stream(model, options, sound_file, |on_block| {
-        stream_source(source, on_block)
-    }) {
-        Err(SyncError::Incomplete { reasons }) => bail!(
-            "{reasons}; nothing was written: pass --allow-incomplete to lip-sync the part that \
-             decodes"
-        ),
-        other => other?,
-    };
-    // Each warning names the file.
-    for warning in &synced.audio.warnings {
-        if !args.quiet {
-            eprintln!("warning: {warning}");
+    let decode = |on_block: &mut dyn FnMut(&[f32])| stream_source(source, on_block);
+    let synced = match (phone_model, &job.script) {
+        (Some(phone_model), Some(script)) => {
+            let decoded = complete(decode_stream(options, sound_file, decode))?;
+            print_warnings(args, &decoded.audio.warnings);
+            let scripts = (script.as_path(), job.phones.as_ref());
+            let frames = transcribe(args, (model, phone_model), scripts, source, &decoded)?;
+            Synced {
+                track: decoded.track(options, &frames),
+                audio: decoded.audio,
+            }
         }
-    }
-    let scripted = match (phone_model, &job.script) {
-        (Some(phone_model), Some(script)) => Some(transcribe(
-            args,
-            phone_model,
-            (script, job.phones.as_ref()),
-            (
-                &source_name(source),
-                &synced.samples,
-                synced.audio.duration_s,
-            ),
-            &synced.frames,
-        )?),
-        (Some(_), None) if !args.quiet => {
-            let script = source_script(source).unwrap_or_default();
-            eprintln!(
-                "warning: {}",
-                transcript::no_script_note(&source_name(source), &script)
-            );
-            None
+        (phone_model, _) => {
+            let synced = complete(sync_stream(model, options, sound_file, decode))?;
+            print_warnings(args, &synced.audio.warnings);
+            if phone_model.is_some() && !args.quiet {
+                let script = source_script(source).unwrap_or_default();
+                eprintln!(
+                    "warning: {}",
+                    transcript::no_script_note(&source_name(source), &script)
+                );
+            }
+            synced
         }
-        _ => None,
-    };
-    let rest = args.set.shape(Viseme::REST);
-    // Silence stays one rest cue: the silence warning promises a mouth at rest.
-    let track = match scripted {
-        Some(frames) if !synced.audio.silent => CueTrack::from_starts(
-            synced.track.sound_file.clone(),
-            synced.audio.duration_s,
-            transcript::cue_starts(&frames, args.fps, |v| args.set.shape(v)),
-        ),
-        _ => synced.track,
     };
     let options = WriteOptions {
         dat_fps: args.fps,
         dat_preston_blair: args.dat_preston_blair,
-        rest_shape: rest,
+        rest_shape: args.set.shape(Viseme::REST),
     };
     let mut bytes = Vec::new();
-    write_cues(&track, format, &options, &mut bytes)?;
+    write_cues(&synced.track, format, &options, &mut bytes)?;
     match target {
         Target::Stdout => std::io::stdout()
             .lock()
@@ -646,16 +624,37 @@ fn source_script(source: &Source) -> Option<PathBuf> {
     }
 }
 
+/// `result`, with a truncated or damaged file's refusal saying what to do about it.
+fn complete<T>(result: Result<T, SyncError>) -> Result<T> {
+    match result {
+        Err(SyncError::Incomplete { reasons }) => bail!(
+            "{reasons}; nothing was written: pass --allow-incomplete to lip-sync the part that \
+             decodes"
+        ),
+        other => Ok(other?),
+    }
+}
+
+/// The decoder's warnings (each names the file), unless `--quiet`.
+fn print_warnings(args: &SyncArgs, warnings: &[String]) {
+    if !args.quiet {
+        for warning in warnings {
+            eprintln!("warning: {warning}");
+        }
+    }
+}
+
 /// Transcript mode for one decoded file: aligns its script, prints the notes as warnings,
-/// writes the phones if asked, and returns the frames (the script's where credible, the
-/// audio-only `frames` elsewhere).
+/// writes the phones if asked, and returns the frames: the script's where credible, the
+/// audio-only model's elsewhere (run only if there is such a place).
 fn transcribe(
     args: &SyncArgs,
-    phone_model: &Model,
+    (model, phone_model): (&Model, &Model),
     (script_path, phones): (&Path, Option<&(PathBuf, PhoneFormat)>),
-    (audio_name, samples, duration_s): (&str, &[f32], f64),
-    frames: &[Viseme],
+    source: &Source,
+    decoded: &Decoded,
 ) -> Result<Vec<Viseme>> {
+    let (audio_name, samples) = (&source_name(source), &decoded.samples);
     let script = read_script(script_path)?;
     let alignment = transcript::align_samples(phone_model, &script, samples)
         .with_context(|| format!("{audio_name}: transcript mode failed"))?;
@@ -666,11 +665,13 @@ fn transcribe(
     }
     if let Some((path, format)) = phones {
         let mut bytes = Vec::new();
-        let grid = transcript::phone_grid(&alignment, duration_s);
+        let grid = transcript::phone_grid(&alignment, decoded.audio.duration_s);
         write_phone_table(&grid, *format, &mut bytes)?;
         std::fs::write(path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
     }
     // check_flags refuses transcript mode at NTSC rates.
     let fps = args.fps.as_whole().expect("a whole frame rate");
-    Ok(alignment.visemes(frames, fps))
+    alignment.visemes_with(decoded.frame_count(args.fps), fps, || {
+        Ok(sync_frames(model, args.fps, samples)?)
+    })
 }
