@@ -49,6 +49,11 @@ pub struct AlignConfig {
     pub min_credible_share: f64,
     /// How far (seconds) the search follows a path off a constant speaking rate in long files.
     pub band_s: f64,
+    /// The power of the prior each posterior is divided by (0: the posteriors as they are, 1:
+    /// the scaled likelihoods of hybrid recognisers). Below 1 is the usual choice there too: on
+    /// the dev speakers (train-split models, docs/transcript.md) 0.7 put 0.5 points more frames
+    /// on the reference than 1.0, and 0.5, 0.85 and 1.3 were between.
+    pub prior_scale: f32,
 }
 
 impl Default for AlignConfig {
@@ -58,6 +63,7 @@ impl Default for AlignConfig {
             max_deficit: 2.0,
             min_credible_share: 0.5,
             band_s: 30.0,
+            prior_scale: 0.7,
         }
     }
 }
@@ -133,7 +139,7 @@ pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignCo
         .then(|| {
             viterbi::best_path(
                 &g,
-                &posteriors.scaled_log_probs(),
+                &posteriors.scaled_log_probs(config.prior_scale),
                 PHONE_CLASSES.len(),
                 band,
             )

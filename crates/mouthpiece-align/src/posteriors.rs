@@ -83,8 +83,8 @@ impl<'a> PhonePosteriors<'a> {
         self.probs.iter().map(|p| p.max(FLOOR).ln()).collect()
     }
 
-    /// Per step, the natural log of each phone's probability divided by its prior, floored
-    /// likewise: what the script's path is searched by.
+    /// Per step, the natural log of each phone's probability divided by its prior raised to
+    /// `prior_scale`, floored likewise: what the script's path is searched by.
     ///
     /// A network's posterior p(phone | audio) favours the phones that were common in training
     /// (silence above all); the aligner wants how well each phone explains the audio, which is
@@ -93,7 +93,7 @@ impl<'a> PhonePosteriors<'a> {
     /// posterior, so no statistics of the training data are needed. On the dev set (train-split
     /// phone model, docs/transcript.md) this moved phone boundaries closer to the reference: 1.7
     /// points of 12-set frames.
-    pub(crate) fn scaled_log_probs(&self) -> Vec<f32> {
+    pub(crate) fn scaled_log_probs(&self, prior_scale: f32) -> Vec<f32> {
         let n = PHONE_CLASSES.len();
         let mut prior = vec![0.0f64; n];
         for row in self.probs.chunks_exact(n) {
@@ -112,7 +112,7 @@ impl<'a> PhonePosteriors<'a> {
             .flat_map(|row| {
                 row.iter()
                     .zip(&log_prior)
-                    .map(|(&p, lp)| p.max(FLOOR).ln() - lp)
+                    .map(|(&p, lp)| p.max(FLOOR).ln() - prior_scale * lp)
             })
             .collect();
         // Renormalised per step: a log-probability row again.
