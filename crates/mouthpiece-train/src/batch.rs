@@ -77,17 +77,21 @@ pub struct Batch {
     pub size: usize,
     /// Network steps of each sequence (its segment plus d); the rest of its column is padding.
     pub lengths: Vec<usize>,
+    /// With auxiliary outputs, `[T·B, A]`: 1/n at the phone class of each of the n rows whose
+    /// utterance has phones (the same shift), no smoothing.
+    pub aux_weights: Option<Tensor>,
 }
 
 /// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`. With
 /// `label_smoothing` ε > 0 each scored row's loss weights put 1 − ε on its target and spread ε
-/// evenly over all classes.
+/// evenly over all classes. With `aux_classes` > 0 the utterances' phones are the auxiliary
+/// targets.
 pub fn build_batch(
     data: &Dataset,
     segs: &[Segment],
     members: &[usize],
     shift: usize,
-    classes: usize,
+    (classes, aux_classes): (usize, usize),
     label_smoothing: f32,
 ) -> Result<Batch> {
     assert!(
@@ -99,6 +103,7 @@ pub fn build_batch(
     let width = f + 1;
     let mut inputs = vec![0.0f32; steps * b * width];
     let mut targets = vec![-1i16; steps * b];
+    let mut phones = vec![-1i16; steps * b];
     for (col, &m) in members.iter().enumerate() {
         let seg = segs[m];
         let u = &data.utterances[seg.utt];
@@ -108,23 +113,24 @@ pub fn build_batch(
             inputs[row * width..row * width + f].copy_from_slice(src);
             if i >= shift {
                 targets[row] = i16::from(u.labels[seg.first + i - shift]);
+                if let Some(&p) = u.phones.get(seg.first + i - shift) {
+                    phones[row] = i16::from(p);
+                }
             }
         }
     }
     for row in inputs.chunks_exact_mut(width) {
         row[f] = 1.0;
     }
-    let scored = targets.iter().filter(|&&t| t >= 0).count();
-    let mut weights = vec![0.0f32; steps * b * classes];
-    let w = 1.0 / scored.max(1) as f32;
-    let spread = w * label_smoothing / classes as f32;
-    for (row, &t) in targets.iter().enumerate() {
-        if t >= 0 {
-            let row = &mut weights[row * classes..(row + 1) * classes];
-            row.fill(spread);
-            row[t as usize] += w * (1.0 - label_smoothing);
-        }
-    }
+    let (weights, scored) = target_weights(&targets, classes, label_smoothing);
+    let aux_weights = match aux_classes {
+        0 => None,
+        a => Some(Tensor::from_vec(
+            target_weights(&phones, a, 0.0).0,
+            (steps * b, a),
+            &Device::Cpu,
+        )?),
+    };
     Ok(Batch {
         inputs: Tensor::from_vec(inputs, (steps, b, width), &Device::Cpu)?,
         loss_weights: Tensor::from_vec(weights, (steps * b, classes), &Device::Cpu)?,
@@ -133,7 +139,25 @@ pub fn build_batch(
         steps,
         size: b,
         lengths: members.iter().map(|&m| segs[m].len + shift).collect(),
+        aux_weights,
     })
+}
+
+/// Loss weights `[rows, classes]` for `targets` (−1: unscored) and the number of scored rows:
+/// each scored row sums to 1/n, 1 − ε of it on the target and ε spread over every class.
+fn target_weights(targets: &[i16], classes: usize, smoothing: f32) -> (Vec<f32>, usize) {
+    let scored = targets.iter().filter(|&&t| t >= 0).count();
+    let mut weights = vec![0.0f32; targets.len() * classes];
+    let w = 1.0 / scored.max(1) as f32;
+    let spread = w * smoothing / classes as f32;
+    for (row, &t) in targets.iter().enumerate() {
+        if t >= 0 {
+            let row = &mut weights[row * classes..(row + 1) * classes];
+            row.fill(spread);
+            row[t as usize] += w * (1.0 - smoothing);
+        }
+    }
+    (weights, scored)
 }
 
 /// Correctly classified scored rows of `logits` (`[T·B, C]`, row-major values).
@@ -159,6 +183,7 @@ mod tests {
                 .map(|t| base + t as f32)
                 .collect(),
             labels: (0..steps).map(|t| (t % 12) as u8).collect(),
+            phones: Vec::new(),
         };
         Dataset {
             dim: 1,
@@ -182,7 +207,7 @@ mod tests {
     fn targets_are_shifted_by_d_and_padding_is_unscored() {
         let d = data();
         let segs = segments(&d, None);
-        let batch = build_batch(&d, &segs, &[0, 1], 2, 12, 0.0).unwrap();
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), 0.0).unwrap();
         assert_eq!((batch.steps, batch.size, batch.scored), (7, 2, 8));
         let x = batch.inputs.to_vec3::<f32>().unwrap();
         // Step 6 of utterance 0 reads its feature frame 6 (a tail frame); bias column is 1.
@@ -202,10 +227,30 @@ mod tests {
     }
 
     #[test]
+    fn phones_are_auxiliary_targets_with_the_same_shift() {
+        let mut d = data();
+        d.utterances[0].phones = (0..5).map(|t| 30 + t as u8).collect();
+        let segs = segments(&d, None);
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 40), 0.0).unwrap();
+        let w = batch.aux_weights.unwrap().to_vec2::<f32>().unwrap();
+        // Utterance 0 (column 0) has phones; utterance 1 (column 1) has none: unscored.
+        for (row, weights) in w.iter().enumerate() {
+            let (t, col) = (row / 2, row % 2);
+            let target = (col == 0 && t >= 2).then(|| 30 + t - 2);
+            for (c, &x) in weights.iter().enumerate() {
+                let want = if Some(c) == target { 0.2 } else { 0.0 };
+                assert!((x - want).abs() < 1e-6, "row {row} class {c}: {x}");
+            }
+        }
+        let plain = build_batch(&d, &segs, &[0, 1], 2, (12, 0), 0.0).unwrap();
+        assert!(plain.aux_weights.is_none());
+    }
+
+    #[test]
     fn smoothed_targets_spread_epsilon_over_every_class() {
         let d = data();
         let segs = segments(&d, None);
-        let batch = build_batch(&d, &segs, &[0, 1], 2, 12, 0.24).unwrap();
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), 0.24).unwrap();
         let w = batch.loss_weights.to_vec2::<f32>().unwrap();
         let n = batch.scored as f32;
         for (row, &t) in w.iter().zip(&batch.targets) {

@@ -180,7 +180,8 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
         )));
     }
     let flat = |name: &str| -> Result<Vec<f32>> { Ok(get(name)?.flatten_all()?.to_vec1()?) };
-    let network = Network::from_weights(&weights_from(&flat, "param", run)?)?;
+    let weights = weights_from(&flat, "param", run)?;
+    let network = Network::from_weights_with_aux(&weights, run.recipe.aux_classes())?;
     let (lr, beta1, beta2, epsilon) = json.adam;
     let mut adam = Adam::new(lr, &[]);
     (adam.beta1, adam.beta2, adam.epsilon, adam.step) = (beta1, beta2, epsilon, json.adam_step);

@@ -158,7 +158,8 @@ fn perturbed_features(
     Ok(warped_features_with_tail(&samples, &opts.features, warp)?)
 }
 
-/// The copy's utterance: its features, and the original's labels moved by the speed change.
+/// The copy's utterance: its features, and the original's labels (and phones) moved by the
+/// speed change.
 fn copy_of(
     original: &Utterance,
     j: usize,
@@ -168,16 +169,21 @@ fn copy_of(
 ) -> Utterance {
     let steps = features.len() / dim - crate::dataset::TAIL_FRAMES;
     let factor = draw.speed_factor();
-    let last = original.labels.len() - 1;
-    let labels = (0..steps)
-        .map(|s| original.labels[(((s as f64 + 0.5) * factor) as usize).min(last)])
-        .collect();
+    let moved = |labels: &[u8]| -> Vec<u8> {
+        let Some(last) = labels.len().checked_sub(1) else {
+            return Vec::new();
+        };
+        (0..steps)
+            .map(|s| labels[(((s as f64 + 0.5) * factor) as usize).min(last)])
+            .collect()
+    };
     Utterance {
         name: format!("{} ({})", original.name, draw.id()),
         speaker: original.speaker.clone(),
         source: j,
         features,
-        labels,
+        labels: moved(&original.labels),
+        phones: moved(&original.phones),
     }
 }
 
@@ -213,6 +219,7 @@ mod tests {
             source,
             features: vec![0.0; labels.len() + crate::dataset::TAIL_FRAMES],
             labels,
+            phones: Vec::new(),
         }
     }
 
@@ -263,7 +270,10 @@ mod tests {
     fn a_faster_copy_keeps_each_label_in_its_place() {
         // 10 steps of labels 0..10; a copy 1.25× faster lasts 8 steps, and step s shows the
         // label of original step ⌊(s + ½)·1.25⌋.
-        let original = utt("a", 0, (0..10).collect());
+        let original = Utterance {
+            phones: (20..30).collect(),
+            ..utt("a", 0, (0..10).collect())
+        };
         let draw = Draw {
             speed: 1.25,
             vtlp: 1.0,
@@ -275,6 +285,11 @@ mod tests {
         let features = vec![0.0; 8 + crate::dataset::TAIL_FRAMES];
         let copy = copy_of(&original, 0, &draw, features, 1);
         assert_eq!(copy.labels, [0, 1, 3, 4, 5, 6, 8, 9]);
+        assert_eq!(
+            copy.phones,
+            [20, 21, 23, 24, 25, 26, 28, 29],
+            "the phones move alike"
+        );
         assert_eq!(copy.source, 0);
         assert!(copy.name.starts_with("a (speed 1.25"));
     }

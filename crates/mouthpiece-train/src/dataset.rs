@@ -46,6 +46,9 @@ pub struct Utterance {
     /// The 12-set viseme index of each 10 ms step of the audio: the 24 fps reference track
     /// upsampled to 100 Hz.
     pub labels: Vec<u8>,
+    /// The phone class of each step, when a recipe's auxiliary phone loss asked for them and
+    /// the item has a `phones` tier; otherwise empty.
+    pub phones: Vec<u8>,
 }
 
 impl Utterance {
@@ -197,6 +200,8 @@ pub struct LoadOptions<'a> {
     pub outputs: ModelOutputs,
     /// Where features are cached, if anywhere.
     pub cache: Option<&'a FeatureCache>,
+    /// Also read each TextGrid item's phones as auxiliary targets ([`Utterance::phones`]).
+    pub aux_phones: bool,
 }
 
 /// Loads every item of `corpus` (in parallel, in the current rayon pool), keeping the order.
@@ -279,12 +284,26 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadEr
             .collect(),
         ModelOutputs::Phones => phone_labels(item, steps)?,
     };
+    let mut warnings = warnings;
+    let phones = match opts.aux_phones {
+        true if item.label_kind == LabelKind::TextGrid => phone_labels(item, steps)?,
+        true => {
+            warnings.push(format!(
+                "{}: no phones to learn from ({} labels); the auxiliary phone loss leaves it out",
+                item.rel.display(),
+                item.label_kind.id()
+            ));
+            Vec::new()
+        }
+        false => Vec::new(),
+    };
     let utterance = Utterance {
         name: item.rel.display().to_string(),
         speaker: item.speaker.clone(),
         source: 0,
         features: features.data,
         labels,
+        phones,
     };
     Ok(Loaded {
         utterance,
@@ -445,6 +464,7 @@ mod tests {
             // Two audio frames of dim 2, then a tail frame that must not count.
             features: vec![1.0, 5.0, 3.0, 5.0, 100.0, 100.0],
             labels: vec![0, 0],
+            phones: Vec::new(),
         };
         let data = Dataset {
             dim: 2,

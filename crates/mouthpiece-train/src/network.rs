@@ -25,6 +25,9 @@ pub struct Network {
     input: usize,
     hidden: usize,
     classes: usize,
+    /// Auxiliary outputs trained alongside the classes (the phone classes of a recipe's
+    /// `phone_loss`): rows of the output layer after the classes', never exported.
+    aux_classes: usize,
     weight_ih: Var,
     weight_hh: Var,
     bias: Var,
@@ -94,7 +97,16 @@ impl Network {
 
     /// The network with exactly these weights (for `--init` and for tests).
     pub fn from_weights(w: &LstmWeights) -> Result<Self> {
+        Self::from_weights_with_aux(w, 0)
+    }
+
+    /// [`Network::from_weights`] where the last `aux_classes` of `w`'s outputs are auxiliary
+    /// (a checkpoint of a run with an auxiliary head).
+    pub fn from_weights_with_aux(w: &LstmWeights, aux_classes: usize) -> Result<Self> {
         let (f, h, c) = (w.input, w.hidden, w.classes);
+        if aux_classes >= c {
+            candle_core::bail!("{aux_classes} auxiliary outputs of {c} leave no classes");
+        }
         let dev = Device::Cpu;
         let summed =
             |a: &[f32], b: &[f32]| -> Vec<f32> { a.iter().zip(b).map(|(a, b)| a + b).collect() };
@@ -109,13 +121,34 @@ impl Network {
         Ok(Network {
             input: f,
             hidden: h,
-            classes: c,
+            classes: c - aux_classes,
+            aux_classes,
             weight_ih: Var::from_slice(&w.weight_ih, (4 * h, f), &dev)?,
             weight_hh: Var::from_slice(&w.weight_hh, (4 * h, h), &dev)?,
             bias: Var::from_slice(&summed(&w.bias_ih, &w.bias_hh), 4 * h, &dev)?,
             output_weight: Var::from_slice(&w.output_weight, (c, w.directions() * h), &dev)?,
             output_bias: Var::from_slice(&w.output_bias, c, &dev)?,
             reverse,
+        })
+    }
+
+    /// This network with `aux_classes` auxiliary outputs added to its output layer, their
+    /// weights drawn from `rng` as [`Network::init`] draws the output layer's.
+    pub fn with_aux_head(&self, aux_classes: usize, rng: &mut Rng) -> Result<Self> {
+        let width = self.output_width();
+        let bound = 1.0 / (width as f32).sqrt();
+        let mut draw = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.symmetric(bound)).collect() };
+        let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();
+        let mut weight = flat(&self.output_weight)?;
+        let mut bias = flat(&self.output_bias)?;
+        weight.extend(draw(aux_classes * width));
+        bias.extend(draw(aux_classes));
+        let rows = self.classes + self.aux_classes + aux_classes;
+        Ok(Network {
+            aux_classes: self.aux_classes + aux_classes,
+            output_weight: Var::from_vec(weight, (rows, width), &Device::Cpu)?,
+            output_bias: Var::from_vec(bias, rows, &Device::Cpu)?,
+            ..self.clone()
         })
     }
 
@@ -142,7 +175,7 @@ impl Network {
         })
     }
 
-    /// The weights in the engine's layout.
+    /// The weights in the engine's layout: the classes' outputs, without auxiliary ones.
     pub fn to_weights(&self) -> Result<LstmWeights> {
         let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();
         let zeros = vec![0.0; 4 * self.hidden];
@@ -163,9 +196,22 @@ impl Network {
             weight_hh: flat(&self.weight_hh)?,
             bias_ih: flat(&self.bias)?,
             bias_hh: zeros,
+            output_weight: flat(&self.output_weight)?[..self.classes * self.output_width()]
+                .to_vec(),
+            output_bias: flat(&self.output_bias)?[..self.classes].to_vec(),
+            reverse,
+        })
+    }
+
+    /// The parameters as [`Network::from_weights_with_aux`] takes them back: auxiliary outputs
+    /// included (checkpoints).
+    pub fn to_weights_with_aux(&self) -> Result<LstmWeights> {
+        let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();
+        Ok(LstmWeights {
+            classes: self.classes + self.aux_classes,
             output_weight: flat(&self.output_weight)?,
             output_bias: flat(&self.output_bias)?,
-            reverse,
+            ..self.to_weights()?
         })
     }
 
@@ -182,6 +228,11 @@ impl Network {
     /// Number of output classes.
     pub fn classes(&self) -> usize {
         self.classes
+    }
+
+    /// Number of auxiliary outputs (0: none).
+    pub fn aux_classes(&self) -> usize {
+        self.aux_classes
     }
 
     /// Whether a second LSTM reads the sequences backwards (an offline model).
@@ -228,6 +279,17 @@ impl Network {
         dropout: Option<&Tensor>,
         track: bool,
     ) -> Result<Tensor> {
+        Ok(self.forward_heads(x, lengths, dropout, track)?.0)
+    }
+
+    /// [`Network::forward`]'s logits and, with an auxiliary head, its logits `[T·B, A]`.
+    pub fn forward_heads(
+        &self,
+        x: &Tensor,
+        lengths: &[usize],
+        dropout: Option<&Tensor>,
+        track: bool,
+    ) -> Result<(Tensor, Option<Tensor>)> {
         let (steps, batch, width) = self.check_input(x)?;
         let rows = x.reshape((steps * batch, width))?;
         let forward = [&self.weight_ih, &self.weight_hh, &self.bias];
@@ -244,7 +306,12 @@ impl Network {
             )?;
             hidden = Tensor::cat(&[hidden, reversed.index_select(&order, 0)?], 1)?;
         }
-        self.output(&hidden, dropout, track)
+        let all = self.output(&hidden, dropout, track)?;
+        let aux = match self.aux_classes {
+            0 => None,
+            a => Some(all.narrow(1, self.classes, a)?),
+        };
+        Ok((all.narrow(1, 0, self.classes)?, aux))
     }
 
     /// One direction's hidden states `[T·B, H]` for input rows `[T·B, F + 1]`.
@@ -298,7 +365,8 @@ impl Network {
             hidden = (sig.narrow(1, 3 * h, h)? * cell.tanh()?)?;
             outputs.push(hidden.clone());
         }
-        self.output(&Tensor::cat(&outputs, 0)?, dropout, track)
+        self.output(&Tensor::cat(&outputs, 0)?, dropout, track)?
+            .narrow(1, 0, self.classes)
     }
 
     fn check_input(&self, x: &Tensor) -> Result<(usize, usize, usize)> {
@@ -399,6 +467,38 @@ mod tests {
             worst <= 1e-5 * scale.max(1.0),
             "{what}: max difference {worst} (scale {scale})"
         );
+    }
+
+    #[test]
+    fn an_auxiliary_head_adds_outputs_without_changing_the_classes() {
+        let (steps, batch, f, h) = (7, 2, 3, 5);
+        let mut rng = Rng::new(4);
+        let net = Network::init(f, h, 12, false, &mut rng).unwrap();
+        let aux = net.with_aux_head(40, &mut rng).unwrap();
+        assert_eq!((aux.classes(), aux.aux_classes()), (12, 40));
+        let x: Vec<f32> = (0..steps * batch * (f + 1))
+            .map(|i| {
+                if i % (f + 1) == f {
+                    1.0
+                } else {
+                    (i as f32 * 0.7).sin()
+                }
+            })
+            .collect();
+        let x = Tensor::from_vec(x, (steps, batch, f + 1), &Device::Cpu).unwrap();
+        let (main, extra) = aux.forward_heads(&x, &[steps; 2], None, false).unwrap();
+        let flat = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let plain = net.forward(&x, &[steps; 2], None, false).unwrap();
+        // The same numbers, to rounding (the product's blocking depends on its width).
+        close(&flat(&main), &flat(&plain), "class logits");
+        assert_eq!(extra.unwrap().dims(), [steps * batch, 40]);
+        // Exported: the classes alone; a checkpoint's weights: both, and back again.
+        assert_eq!(aux.to_weights().unwrap(), net.to_weights().unwrap());
+        let full = aux.to_weights_with_aux().unwrap();
+        assert_eq!(full.classes, 52);
+        let back = Network::from_weights_with_aux(&full, 40).unwrap();
+        assert_eq!(back.to_weights_with_aux().unwrap(), full);
+        assert!(Network::from_weights_with_aux(&net.to_weights().unwrap(), 12).is_err());
     }
 
     #[test]

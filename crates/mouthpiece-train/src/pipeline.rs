@@ -248,6 +248,12 @@ fn effective_recipe(
             "mouth_class_loss needs viseme outputs (a phone model has no mouth classes)".into(),
         ));
     }
+    if job.outputs == ModelOutputs::Phones && recipe.phone_loss > 0.0 {
+        return Err(TrainError::Invalid(
+            "phone_loss needs viseme outputs (a phone model's outputs are the phones already)"
+                .into(),
+        ));
+    }
     if let Some(model) = init {
         let hidden = model.metadata().hidden;
         if recipe.hidden != hidden {
@@ -357,6 +363,10 @@ fn initial_state(
             &mut Rng::derive(job.seed, "init", 0),
         )?,
     };
+    let network = match recipe.aux_classes() {
+        0 => network,
+        a => network.with_aux_head(a, &mut Rng::derive(job.seed, "aux head", 0))?,
+    };
     Ok(TrainState::new(network, norm, recipe))
 }
 
@@ -380,6 +390,7 @@ fn load_data(
         style: job.style,
         outputs: job.outputs,
         cache: cache.as_ref(),
+        aux_phones: job.recipe.phone_loss > 0.0,
     };
     // Loading is embarrassingly parallel: use every core whatever the training thread count.
     let pool = rayon::ThreadPoolBuilder::new().build()?;
@@ -466,6 +477,7 @@ pub fn fingerprint(train_set: &Dataset, val_set: &Dataset) -> String {
             h.update(u.name.as_bytes());
             h.update((u.steps() as u64).to_le_bytes());
             h.update(&u.labels);
+            h.update(&u.phones);
             for x in &u.features {
                 h.update(x.to_le_bytes());
             }

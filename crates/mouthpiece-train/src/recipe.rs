@@ -57,6 +57,11 @@ pub struct Recipe {
     /// viseme is decided about as often as the references show it ([`crate::calibrate`]).
     #[serde(default)]
     pub prior_matching: bool,
+    /// Weight of an auxiliary cross-entropy on the phone class of each step, from extra outputs
+    /// of the output layer that are trained and then dropped (the model file has the visemes'
+    /// alone); the phones are the corpus's `phones` tiers (0: no auxiliary loss, the paper).
+    #[serde(default)]
+    pub phone_loss: f32,
 }
 
 fn constant_rate() -> f64 {
@@ -90,6 +95,7 @@ impl Recipe {
             mouth_class_loss: 0.0,
             bidirectional: false,
             prior_matching: false,
+            phone_loss: 0.0,
         }
     }
 
@@ -144,6 +150,14 @@ impl Recipe {
         }
     }
 
+    /// Auxiliary outputs the network trains with: the phone classes for a `phone_loss`.
+    pub fn aux_classes(&self) -> usize {
+        match self.phone_loss > 0.0 {
+            true => mouthpiece_core::phones::PHONE_CLASSES.len(),
+            false => 0,
+        }
+    }
+
     /// The Adam step size of epoch `epoch` (0-based).
     pub fn learning_rate_at(&self, epoch: usize) -> f64 {
         self.learning_rate * self.lr_decay.powi(epoch as i32)
@@ -186,6 +200,9 @@ impl Recipe {
         }
         if !(self.mouth_class_loss >= 0.0 && self.mouth_class_loss.is_finite()) {
             return fail("mouth_class_loss must be 0 or more");
+        }
+        if !(self.phone_loss >= 0.0 && self.phone_loss.is_finite()) {
+            return fail("phone_loss must be 0 or more");
         }
         if self
             .augment

@@ -248,7 +248,7 @@ fn train_epoch(
     );
     let mut dropout_rng = Rng::derive(seed, "dropout", epoch);
     observer.epoch_started(state.epochs_done + 1, max_epochs, plan.len());
-    let classes = state.network.classes();
+    let classes = (state.network.classes(), state.network.aux_classes());
     let (mut loss_sum, mut correct, mut scored) = (0.0, 0usize, 0usize);
     for members in &plan {
         let batch = build_batch(
@@ -283,8 +283,12 @@ fn train_batch(
         recipe.dropout,
         rng,
     )?;
-    let logits = net.forward(&batch.inputs, &batch.lengths, mask.as_ref(), true)?;
+    let (logits, aux) = net.forward_heads(&batch.inputs, &batch.lengths, mask.as_ref(), true)?;
     let mut loss = weighted_cross_entropy(&logits, &batch.loss_weights)?;
+    if let (Some(aux), Some(weights)) = (&aux, &batch.aux_weights) {
+        let phone_loss = weighted_cross_entropy(aux, weights)?;
+        loss = (loss + (phone_loss * f64::from(recipe.phone_loss))?)?;
+    }
     if recipe.mouth_class_loss > 0.0 {
         let class_loss = mouth_class_cross_entropy(&logits, &batch.loss_weights)?;
         loss = (loss + (class_loss * f64::from(recipe.mouth_class_loss))?)?;
@@ -360,7 +364,7 @@ pub fn for_each_eval_batch(
     mut visit: impl FnMut(&Batch, &Tensor) -> Result<()>,
 ) -> Result<()> {
     for members in plan_eval(segs, EVAL_BATCH) {
-        let batch = build_batch(data, segs, &members, shift, net.classes(), 0.0)?;
+        let batch = build_batch(data, segs, &members, shift, (net.classes(), 0), 0.0)?;
         let logits = net.forward(&batch.inputs, &batch.lengths, None, false)?;
         visit(&batch, &logits)?;
     }

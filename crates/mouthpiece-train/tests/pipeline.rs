@@ -229,3 +229,42 @@ fn phone_targets_make_a_phone_model() {
     let description = model.metadata().provenance["description"].as_str().unwrap();
     assert!(description.contains("phone model"), "{description}");
 }
+
+#[test]
+fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
+    let Some((corpus, dir)) = setup() else {
+        return;
+    };
+    let plain = job(&corpus, dir.path().join("plain.safetensors"), 1);
+    let (_, plain) = train(&plain);
+    let mut aux = job(&corpus, dir.path().join("aux.safetensors"), 2);
+    aux.recipe.phone_loss = 0.5;
+    let (report, bytes) = train(&aux);
+    let model = Model::from_bytes(&bytes).unwrap();
+    assert_eq!(model.outputs(), ModelOutputs::Visemes);
+    assert_eq!(model.weights().classes, 12);
+    assert_eq!(model.weights().output_weight.len(), 12 * 8);
+    // The phones changed what was learnt.
+    assert_ne!(
+        model.weights(),
+        Model::from_bytes(&plain).unwrap().weights()
+    );
+    let recipe = &model.metadata().provenance["recipe"];
+    assert_eq!(recipe["phone_loss"], 0.5);
+    // A resumed run carries the auxiliary head through its checkpoint.
+    let mut resumed = job(&corpus, dir.path().join("aux-resumed.safetensors"), 1);
+    resumed.recipe.phone_loss = 0.5;
+    train(&resumed);
+    resumed.epochs = Some(2);
+    resumed.resume = true;
+    assert_eq!(train(&resumed).1, bytes);
+    assert_eq!(report.history.len(), 2);
+    // A phone model has nothing to add.
+    let mut phones = job(&corpus, dir.path().join("p.safetensors"), 1);
+    (phones.outputs, phones.recipe.phone_loss) = (ModelOutputs::Phones, 0.5);
+    let err = run(&phones, &mut mouthpiece_train::trainer::Silent).unwrap_err();
+    assert!(
+        err.to_string().contains("phone_loss needs viseme outputs"),
+        "{err}"
+    );
+}

@@ -43,6 +43,7 @@ fn generated(n: usize, seed: u64) -> Dataset {
                 source: i,
                 features,
                 labels,
+                phones: Vec::new(),
             }
         })
         .collect();
@@ -328,7 +329,7 @@ fn check_gradients(bidirectional: bool, picks: &[(usize, usize)]) {
             len: 7,
         },
     ];
-    let batch = build_batch(&data, &segs, &[0, 1], shift, NUM_VISEMES, 0.0).unwrap();
+    let batch = build_batch(&data, &segs, &[0, 1], shift, (NUM_VISEMES, 0), 0.0).unwrap();
     let weights = Network::init(F, 3, NUM_VISEMES, bidirectional, &mut Rng::new(4))
         .unwrap()
         .to_weights()
