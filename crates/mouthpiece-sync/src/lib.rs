@@ -6,7 +6,9 @@
 //!
 //! - [`model`]: the model to run, the one built into the library or a model file.
 //! - [`pipeline`]: audio (a file, a decoder's blocks or a buffer) through the engine into a
-//!   [`CueTrack`](mouthpiece_io::CueTrack) in a chosen mouth chart.
+//!   [`CueTrack`](mouthpiece_io::CueTrack) in a chosen mouth chart; or decoded whole
+//!   ([`decode_stream`] → [`Decoded`]) for work that reads all of it first, as transcript mode
+//!   does, then lip-synced with [`sync_frames`] and [`Decoded::track`].
 //!
 //! Nothing here prints: warnings come back as data ([`Synced::audio`]'s `warnings`), errors as
 //! [`SyncError`], each naming the file.
