@@ -169,18 +169,22 @@ mod tests {
 
     #[test]
     fn spellings_to_sounds() {
-        assert_eq!(sounds("blick"), "B L IH K");
-        assert_eq!(sounds("zorbane"), "Z AO R B EY N");
-        assert_eq!(sounds("knate"), "N EY T");
-        assert_eq!(sounds("cinder"), "S IH N D ER");
-        assert_eq!(sounds("gemlet"), "JH EH M L EH T");
-        assert_eq!(sounds("glorp"), "G L AO R P");
-        assert_eq!(sounds("shmoo"), "SH M UW");
-        assert_eq!(sounds("nation"), "N AE SH AH N");
-        assert_eq!(sounds("yindy"), "Y IH N D IY");
-        assert_eq!(sounds("pressa"), "P R EH S AE");
-        assert_eq!(sounds("xander"), "Z AE N D ER");
-        assert_eq!(sounds("fox"), "F AA K S");
+        for (word, expected) in [
+            ("blick", "B L IH K"),
+            ("zorbane", "Z AO R B EY N"),
+            ("knate", "N EY T"),
+            ("cinder", "S IH N D ER"),
+            ("gemlet", "JH EH M L EH T"),
+            ("glorp", "G L AO R P"),
+            ("shmoo", "SH M UW"),
+            ("nation", "N AE SH AH N"),
+            ("yindy", "Y IH N D IY"),
+            ("pressa", "P R EH S AE"),
+            ("xander", "Z AE N D ER"),
+            ("fox", "F AA K S"),
+        ] {
+            assert_eq!(sounds(word), expected, "{word}");
+        }
     }
 
     #[test]

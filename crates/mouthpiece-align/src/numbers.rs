@@ -220,58 +220,70 @@ fn is_grouped(s: &str) -> bool {
 mod tests {
     use super::*;
 
-    fn said(token: &str) -> String {
-        number_words(token).map(|w| w.join(" ")).unwrap_or_default()
+    /// Each token of `cases` is said as the words beside it.
+    fn assert_said(cases: &[(&str, &str)]) {
+        for &(token, words) in cases {
+            let said = number_words(token).map(|w| w.join(" "));
+            assert_eq!(said.as_deref(), Some(words), "{token}");
+        }
     }
 
     #[test]
     fn cardinals() {
-        assert_eq!(said("0"), "zero");
-        assert_eq!(said("7"), "seven");
-        assert_eq!(said("15"), "fifteen");
-        assert_eq!(said("40"), "forty");
-        assert_eq!(said("99"), "ninety nine");
-        assert_eq!(said("100"), "one hundred");
-        assert_eq!(said("305"), "three hundred five");
-        assert_eq!(said("12,000"), "twelve thousand");
-        assert_eq!(
-            said("1,234,567"),
-            "one million two hundred thirty four thousand five hundred sixty seven"
-        );
-        assert_eq!(said("20000"), "twenty thousand");
+        assert_said(&[
+            ("0", "zero"),
+            ("7", "seven"),
+            ("15", "fifteen"),
+            ("40", "forty"),
+            ("99", "ninety nine"),
+            ("100", "one hundred"),
+            ("305", "three hundred five"),
+            ("12,000", "twelve thousand"),
+            (
+                "1,234,567",
+                "one million two hundred thirty four thousand five hundred sixty seven",
+            ),
+            ("20000", "twenty thousand"),
+        ]);
     }
 
     #[test]
     fn years() {
-        assert_eq!(said("1984"), "nineteen eighty four");
-        assert_eq!(said("1900"), "nineteen hundred");
-        assert_eq!(said("1805"), "eighteen oh five");
-        assert_eq!(said("2005"), "two thousand five");
-        assert_eq!(said("2019"), "twenty nineteen");
-        assert_eq!(said("3000"), "three thousand");
-        assert_eq!(said("1,984"), "one thousand nine hundred eighty four");
+        assert_said(&[
+            ("1984", "nineteen eighty four"),
+            ("1900", "nineteen hundred"),
+            ("1805", "eighteen oh five"),
+            ("2005", "two thousand five"),
+            ("2019", "twenty nineteen"),
+            ("3000", "three thousand"),
+            ("1,984", "one thousand nine hundred eighty four"),
+        ]);
     }
 
     #[test]
     fn ordinals() {
-        assert_eq!(said("1st"), "first");
-        assert_eq!(said("2nd"), "second");
-        assert_eq!(said("3RD"), "third");
-        assert_eq!(said("12th"), "twelfth");
-        assert_eq!(said("21st"), "twenty first");
-        assert_eq!(said("40th"), "fortieth");
-        assert_eq!(said("100th"), "one hundredth");
+        assert_said(&[
+            ("1st", "first"),
+            ("2nd", "second"),
+            ("3RD", "third"),
+            ("12th", "twelfth"),
+            ("21st", "twenty first"),
+            ("40th", "fortieth"),
+            ("100th", "one hundredth"),
+        ]);
     }
 
     #[test]
     fn decimals_and_digit_strings() {
-        assert_eq!(said("3.14"), "three point one four");
-        assert_eq!(said("0.5"), "zero point five");
-        assert_eq!(said("007"), "oh oh seven");
-        assert_eq!(
-            said("1234567890123456"),
-            "one two three four five six seven eight nine oh one two three four five six"
-        );
+        assert_said(&[
+            ("3.14", "three point one four"),
+            ("0.5", "zero point five"),
+            ("007", "oh oh seven"),
+            (
+                "1234567890123456",
+                "one two three four five six seven eight nine oh one two three four five six",
+            ),
+        ]);
     }
 
     #[test]
