@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::Viseme::{self, *};
 use mouthpiece_io::corpus::{
-    reference_track, scan_corpora, scan_corpus, CorpusError, CorpusOptions, LabelKind,
-    ReferenceError,
+    reference_track, scan_corpora, scan_corpus, Corpus, CorpusError, CorpusItem, CorpusOptions,
+    LabelKind, ReferenceError,
 };
 
 fn fixtures(tree: &str) -> PathBuf {
@@ -143,21 +143,13 @@ fn manifest_overrides_the_layout() {
         ..Default::default()
     };
     let corpus = scan_corpus(&root, &opts).unwrap();
-    let s2 = corpus
-        .items
-        .iter()
-        .find(|i| i.rel == Path::new("AA/s2"))
-        .unwrap();
+    let s2 = item(&corpus, "AA/s2");
     assert_eq!(
         (s2.speaker.as_str(), s2.gender, s2.sentence.as_str()),
         ("Zed", Some('M'), "sentence-two")
     );
     // Empty cells fall back to the layout.
-    let s3 = corpus
-        .items
-        .iter()
-        .find(|i| i.rel == Path::new("BB/s3"))
-        .unwrap();
+    let s3 = item(&corpus, "BB/s3");
     assert_eq!(
         (s3.speaker.as_str(), s3.gender, s3.sentence.as_str()),
         ("BB", Some('M'), "three")
@@ -221,52 +213,80 @@ fn a_flac_is_preferred_over_a_wav_of_the_same_name() {
         .any(|s| s.path == root.join("AA/s1.wav")));
 }
 
-fn track_of(rel: &str, style: AnimatorStyle) -> Vec<Viseme> {
-    let root = corpus_copy(
-        "good",
-        &format!("track-{}", rel.replace('/', "-")),
-        &GOOD_WAVS,
-    );
+/// The item of `corpus` at `rel`.
+fn item<'a>(corpus: &'a Corpus, rel: &str) -> &'a CorpusItem {
+    let found = corpus.items.iter().find(|i| i.rel == Path::new(rel));
+    found.unwrap_or_else(|| panic!("no item {rel}"))
+}
+
+/// Checks the 24 fps reference track of each `(item, style, frames)` case, all in one copy of
+/// the good corpus.
+fn assert_tracks(test: &str, cases: &[(&str, AnimatorStyle, [Viseme; 12])]) {
+    let root = corpus_copy("good", test, &GOOD_WAVS);
     let corpus = scan_corpus(&root, &CorpusOptions::default()).unwrap();
-    let item = corpus
-        .items
-        .iter()
-        .find(|i| i.rel == Path::new(rel))
-        .unwrap();
-    let track = reference_track(item, 24, style).unwrap();
-    assert_eq!(track.fps, 24);
-    track.frames
+    for (rel, style, frames) in cases {
+        let track = reference_track(item(&corpus, rel), 24, *style).unwrap();
+        assert_eq!(track.fps, 24);
+        assert_eq!(track.frames, frames, "{rel}");
+    }
 }
 
 #[test]
 fn textgrid_references_use_the_rule_animator() {
     // Centres (k + 0.5)/24 s; HH before AY takes Ah; the lone Ee of BB/s1 takes the S before it.
-    assert_eq!(
-        track_of("AA/s1", AnimatorStyle::Default),
-        [Neutral, Neutral, Ah, Ah, Ah, Ah, Ah, M, M, M, Neutral, Neutral]
-    );
-    assert_eq!(
-        track_of("BB/s1", AnimatorStyle::Default),
-        [Neutral, Neutral, S, S, S, S, Neutral, Neutral, Neutral, Neutral, Neutral, Neutral]
+    assert_tracks(
+        "textgrid-tracks",
+        &[
+            (
+                "AA/s1",
+                AnimatorStyle::Default,
+                [
+                    Neutral, Neutral, Ah, Ah, Ah, Ah, Ah, M, M, M, Neutral, Neutral,
+                ],
+            ),
+            (
+                "BB/s1",
+                AnimatorStyle::Default,
+                [
+                    Neutral, Neutral, S, S, S, S, Neutral, Neutral, Neutral, Neutral, Neutral,
+                    Neutral,
+                ],
+            ),
+        ],
     );
 }
 
 #[test]
 fn cue_file_references_are_sampled_at_frame_centres() {
-    // Rhubarb TSV: X, B from 0.10 s, X from 0.30 s; B's representative is D.
-    assert_eq!(
-        track_of("AA/s2", AnimatorStyle::Default),
-        [Neutral, Neutral, D, D, D, D, D, Neutral, Neutral, Neutral, Neutral, Neutral]
-    );
-    // Moho: frame 4 (0.13 s) A, frame 10 (0.38 s) X, end at frame 13 (0.50 s).
-    assert_eq!(
-        track_of("BB/s3", AnimatorStyle::Default),
-        [Neutral, Neutral, Neutral, M, M, M, M, M, M, Neutral, Neutral, Neutral]
-    );
-    // Papagayo: rest, etc from frame 2, AI from frame 5, rest after the phrase ends (frame 8).
-    assert_eq!(
-        track_of("BB/s4", AnimatorStyle::Smooth),
-        [Neutral, Neutral, D, D, D, Ah, Ah, Ah, Ah, Neutral, Neutral, Neutral]
+    assert_tracks(
+        "cue-file-tracks",
+        &[
+            // Rhubarb TSV: X, B from 0.10 s, X from 0.30 s; B's representative is D.
+            (
+                "AA/s2",
+                AnimatorStyle::Default,
+                [
+                    Neutral, Neutral, D, D, D, D, D, Neutral, Neutral, Neutral, Neutral, Neutral,
+                ],
+            ),
+            // Moho: frame 4 (0.13 s) A, frame 10 (0.38 s) X, end at frame 13 (0.50 s).
+            (
+                "BB/s3",
+                AnimatorStyle::Default,
+                [
+                    Neutral, Neutral, Neutral, M, M, M, M, M, M, Neutral, Neutral, Neutral,
+                ],
+            ),
+            // Papagayo: rest, etc from frame 2, AI from frame 5, rest after the phrase ends
+            // (frame 8).
+            (
+                "BB/s4",
+                AnimatorStyle::Smooth,
+                [
+                    Neutral, Neutral, D, D, D, Ah, Ah, Ah, Ah, Neutral, Neutral, Neutral,
+                ],
+            ),
+        ],
     );
 }
 
