@@ -307,6 +307,16 @@ mod tests {
         safetensors::serialize(views, Some(info)).unwrap()
     }
 
+    /// The message `model`'s file is refused with when it is read back after `edit` of its
+    /// metadata.
+    fn refusal(mut model: Model, edit: impl FnOnce(&mut ModelMetadata)) -> String {
+        edit(model.metadata_mut());
+        match Model::from_bytes(&model.to_bytes()) {
+            Ok(_) => panic!("a model that should be refused was read back"),
+            Err(e) => e.to_string(),
+        }
+    }
+
     #[test]
     fn round_trip_preserves_everything() {
         let model = Model::seeded(16, 6, 3);
@@ -352,20 +362,13 @@ mod tests {
 
     #[test]
     fn unknown_output_sets_and_names_are_refused() {
-        let mut model = Model::seeded(16, 6, 3);
-        model.metadata_mut().viseme_set = "ipa".into();
-        let err = Model::from_bytes(&model.to_bytes())
-            .unwrap_err()
-            .to_string();
+        let err = refusal(Model::seeded(16, 6, 3), |m| m.viseme_set = "ipa".into());
         assert!(
             err.contains("\"ipa\"") && err.contains("arpabet40"),
             "{err}"
         );
-        let mut model = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 6, 3);
-        model.metadata_mut().visemes[1] = "AX".into();
-        let err = Model::from_bytes(&model.to_bytes())
-            .unwrap_err()
-            .to_string();
+        let phones = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 6, 3);
+        let err = refusal(phones, |m| m.visemes[1] = "AX".into());
         assert!(err.contains("AX"), "{err}");
     }
 
@@ -401,19 +404,13 @@ mod tests {
 
     #[test]
     fn other_versions_are_refused() {
-        let mut model = Model::seeded(16, 6, 3);
-        model.metadata_mut().format_version = 99;
-        let err = Model::from_bytes(&model.to_bytes()).unwrap_err();
-        assert!(err.to_string().contains("version 99"), "{err}");
+        let err = refusal(Model::seeded(16, 6, 3), |m| m.format_version = 99);
+        assert!(err.contains("version 99"), "{err}");
     }
 
     #[test]
     fn metadata_that_disagrees_with_weights_is_refused() {
-        let mut model = Model::seeded(16, 6, 3);
-        model.metadata_mut().hidden = 17;
-        let err = Model::from_bytes(&model.to_bytes())
-            .unwrap_err()
-            .to_string();
+        let err = refusal(Model::seeded(16, 6, 3), |m| m.hidden = 17);
         assert!(err.contains("lstm.weight_ih"), "{err}");
     }
 
