@@ -201,13 +201,18 @@ impl Values<'_> {
         Ok((value, token.line))
     }
 
+    /// A syntax error at `line` of this file.
+    fn error(&self, line: usize, msg: impl Into<String>) -> LabelError {
+        LabelError::syntax(self.name, line, msg)
+    }
+
     fn mismatch(&self, what: &str, found: &Value, line: usize) -> LabelError {
         let found = match found {
             Value::Str(s) => format!("the string {s:?}"),
             Value::Num(x) => format!("the number {x}"),
             Value::Flag(_) => "a flag".into(),
         };
-        LabelError::syntax(self.name, line, format!("expected {what}, found {found}"))
+        self.error(line, format!("expected {what}, found {found}"))
     }
 
     fn string(&mut self, what: &str) -> Result<String, LabelError> {
@@ -230,11 +235,7 @@ impl Values<'_> {
         if x >= 0.0 && x.fract() == 0.0 && x < 1e9 {
             Ok(x as usize)
         } else {
-            Err(LabelError::syntax(
-                self.name,
-                line,
-                format!("bad {what} {x}"),
-            ))
+            Err(self.error(line, format!("bad {what} {x}")))
         }
     }
 
@@ -255,16 +256,12 @@ fn parse_grid(v: &mut Values<'_>) -> Result<TextGrid, LabelError> {
         } else {
             format!("unknown file type {file_type:?} (expected \"ooTextFile\")")
         };
-        return Err(LabelError::syntax(v.name, line, why));
+        return Err(v.error(line, why));
     }
     let line = v.line();
     let class = v.string("the object class \"TextGrid\"")?;
     if class != "TextGrid" {
-        return Err(LabelError::syntax(
-            v.name,
-            line,
-            format!("object class {class:?} is not a TextGrid"),
-        ));
+        return Err(v.error(line, format!("object class {class:?} is not a TextGrid")));
     }
     let xmin = v.number("xmin")?;
     let xmax = v.number("xmax")?;
@@ -282,20 +279,13 @@ fn parse_tier(v: &mut Values<'_>, grid_min: f64, grid_max: f64) -> Result<Tier, 
     let kind = match class.as_str() {
         "IntervalTier" => TierKind::Interval,
         "TextTier" => TierKind::Point,
-        other => {
-            return Err(LabelError::syntax(
-                v.name,
-                line,
-                format!("unknown tier class {other:?}"),
-            ))
-        }
+        other => return Err(v.error(line, format!("unknown tier class {other:?}"))),
     };
     let name = v.string("a tier name")?;
     let xmin = v.number("tier xmin")?;
     let xmax = v.number("tier xmax")?;
     if xmin < grid_min - TIME_EPS || xmax > grid_max + TIME_EPS || xmax < xmin {
-        return Err(LabelError::syntax(
-            v.name,
+        return Err(v.error(
             line,
             format!(
                 "tier {name:?} spans {xmin}..{xmax} s, outside the grid's {grid_min}..{grid_max} s"
