@@ -88,30 +88,30 @@ fn utf16_with_bom_reads_like_utf8() {
 #[test]
 fn short_format_reads_like_long() {
     let long = read_textgrid(&librivox("austen-0930")).unwrap();
-    let mut short = String::from("File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n");
-    short += &format!(
-        "{}\n{}\n<exists>\n{}\n",
-        long.xmin,
-        long.xmax,
-        long.tiers.len()
-    );
+    // Every value of the long format, one per line, in the same order.
+    let quoted = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    let mut values = vec![
+        long.xmin.to_string(),
+        long.xmax.to_string(),
+        "<exists>".to_string(),
+        long.tiers.len().to_string(),
+    ];
     for tier in &long.tiers {
-        short += &format!(
-            "\"IntervalTier\"\n\"{}\"\n{}\n{}\n{}\n",
-            tier.name,
-            tier.xmin,
-            tier.xmax,
-            tier.intervals.len()
-        );
+        values.extend([
+            quoted("IntervalTier"),
+            quoted(&tier.name),
+            tier.xmin.to_string(),
+            tier.xmax.to_string(),
+            tier.intervals.len().to_string(),
+        ]);
         for i in &tier.intervals {
-            short += &format!(
-                "{}\n{}\n\"{}\"\n",
-                i.start,
-                i.end,
-                i.text.replace('"', "\"\"")
-            );
+            values.extend([i.start.to_string(), i.end.to_string(), quoted(&i.text)]);
         }
     }
+    let short = format!(
+        "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n\n{}\n",
+        values.join("\n")
+    );
     assert_eq!(read_textgrid_str(&short, "short").unwrap(), long);
 }
 
