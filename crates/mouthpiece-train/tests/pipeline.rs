@@ -9,15 +9,34 @@ use mouthpiece_core::{Model, ModelOutputs};
 use mouthpiece_train::{run, Recipe, TrainJob, TrainReport};
 use tempfile::TempDir;
 
-/// The LibriVox fixture corpus and an empty scratch folder (removed when dropped), or `None`
-/// with a note where the fixtures are absent.
-fn setup() -> Option<(PathBuf, TempDir)> {
+/// The LibriVox fixture corpus and an empty scratch folder (removed when dropped).
+struct Fixture {
+    corpus: PathBuf,
+    dir: TempDir,
+}
+
+impl Fixture {
+    /// A tiny recipe's job on the corpus for `epochs` epochs, written to `NAME.safetensors` in
+    /// the scratch folder.
+    fn job(&self, name: &str, epochs: usize) -> TrainJob {
+        job(&self.corpus, self.model_path(name), epochs)
+    }
+
+    /// `NAME.safetensors` in the scratch folder.
+    fn model_path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(format!("{name}.safetensors"))
+    }
+}
+
+/// The fixture, or `None` with a note where the fixtures are absent.
+fn setup() -> Option<Fixture> {
     let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/librivox");
     if !corpus.join("austen-0870.flac").is_file() {
         eprintln!("skipped: fixtures/librivox is absent");
         return None;
     }
-    Some((corpus, tempfile::tempdir().unwrap()))
+    let dir = tempfile::tempdir().unwrap();
+    Some(Fixture { corpus, dir })
 }
 
 /// A tiny recipe's job on `corpus` for `epochs` epochs, written to `output`.
@@ -48,6 +67,12 @@ fn job(corpus: &Path, output: PathBuf, epochs: usize) -> TrainJob {
     }
 }
 
+/// A text entry of `model`'s provenance.
+fn provenance_text<'a>(model: &'a Model, key: &str) -> &'a str {
+    let entry = model.metadata().provenance[key].as_str();
+    entry.unwrap_or_else(|| panic!("no provenance text {key:?}"))
+}
+
 fn train(job: &TrainJob) -> (TrainReport, Vec<u8>) {
     let report = run(job, &mut mouthpiece_train::trainer::Silent).unwrap();
     let bytes = std::fs::read(&job.output).unwrap();
@@ -56,11 +81,11 @@ fn train(job: &TrainJob) -> (TrainReport, Vec<u8>) {
 
 #[test]
 fn fixture_training_is_deterministic_and_documented() {
-    let Some((corpus, dir)) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let (report, a) = train(&job(&corpus, dir.path().join("a.safetensors"), 2));
-    let (_, b) = train(&job(&corpus, dir.path().join("b.safetensors"), 2));
+    let (report, a) = train(&fx.job("a", 2));
+    let (_, b) = train(&fx.job("b", 2));
     assert_eq!(
         a, b,
         "same seed, same data: the model bytes must be identical"
@@ -85,15 +110,15 @@ fn fixture_training_is_deterministic_and_documented() {
 
 #[test]
 fn cached_features_give_the_same_model() {
-    let Some((corpus, dir)) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let mut j = job(&corpus, dir.path().join("plain.safetensors"), 1);
+    let mut j = fx.job("plain", 1);
     let (_, plain) = train(&j);
-    j.cache = Some(dir.path().join("cache"));
-    j.output = dir.path().join("cold.safetensors");
+    j.cache = Some(fx.dir.path().join("cache"));
+    j.output = fx.model_path("cold");
     let (cold_report, cold) = train(&j);
-    j.output = dir.path().join("warm.safetensors");
+    j.output = fx.model_path("warm");
     let (warm_report, warm) = train(&j);
     assert_eq!(cold_report.train.cache_hits, 0);
     assert_eq!(
@@ -106,46 +131,30 @@ fn cached_features_give_the_same_model() {
 
 #[test]
 fn bad_files_are_rejected_by_name_and_the_rest_train() {
-    let Some((fixture, dir)) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let corpus = dir.path().join("corpus/spk");
+    let corpus = fx.dir.path().join("corpus/spk");
     std::fs::create_dir_all(&corpus).unwrap();
     for stem in ["austen-0870", "austen-0880", "austen-0890"] {
         for ext in ["flac", "TextGrid"] {
             let name = format!("{stem}.{ext}");
-            std::fs::copy(fixture.join(&name), corpus.join(&name)).unwrap();
+            std::fs::copy(fx.corpus.join(&name), corpus.join(&name)).unwrap();
         }
     }
     // Not audio, labels present; labels of another, longer file; audio without labels.
     std::fs::write(corpus.join("garbage.flac"), b"definitely not flac").unwrap();
-    std::fs::copy(
-        fixture.join("austen-0870.TextGrid"),
-        corpus.join("garbage.TextGrid"),
-    )
-    .unwrap();
-    std::fs::copy(
-        fixture.join("austen-0880.flac"),
-        corpus.join("mismatch.flac"),
-    )
-    .unwrap();
-    std::fs::copy(
-        fixture.join("austen-0870.TextGrid"),
-        corpus.join("mismatch.TextGrid"),
-    )
-    .unwrap();
-    std::fs::copy(
-        fixture.join("austen-0920.flac"),
-        corpus.join("unlabelled.flac"),
-    )
-    .unwrap();
+    for (from, to) in [
+        ("austen-0870.TextGrid", "garbage.TextGrid"),
+        ("austen-0880.flac", "mismatch.flac"),
+        ("austen-0870.TextGrid", "mismatch.TextGrid"),
+        ("austen-0920.flac", "unlabelled.flac"),
+    ] {
+        std::fs::copy(fx.corpus.join(from), corpus.join(to)).unwrap();
+    }
 
-    let mut j = job(
-        &dir.path().join("corpus"),
-        dir.path().join("m.safetensors"),
-        1,
-    );
-    j.val_corpora = vec![fixture.join("austen-0930.flac")];
+    let mut j = job(&fx.dir.path().join("corpus"), fx.model_path("m"), 1);
+    j.val_corpora = vec![fx.corpus.join("austen-0930.flac")];
     let (report, _) = train(&j);
     assert_eq!(report.train.files, 3);
     assert_eq!(report.train.speakers.get("spk"), Some(&3));
@@ -170,11 +179,11 @@ fn bad_files_are_rejected_by_name_and_the_rest_train() {
 
 #[test]
 fn resumed_run_writes_the_same_model_as_a_straight_run() {
-    let Some((corpus, dir)) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let (_, straight) = train(&job(&corpus, dir.path().join("straight.safetensors"), 2));
-    let mut j = job(&corpus, dir.path().join("resumed.safetensors"), 1);
+    let (_, straight) = train(&fx.job("straight", 2));
+    let mut j = fx.job("resumed", 1);
     train(&j);
     j.epochs = Some(2);
     j.resume = true;
@@ -182,7 +191,7 @@ fn resumed_run_writes_the_same_model_as_a_straight_run() {
     assert_eq!(report.history.len(), 2);
     assert_eq!(straight, resumed);
 
-    j.output = dir.path().join("never-trained.safetensors");
+    j.output = fx.model_path("never-trained");
     let err = run(&j, &mut mouthpiece_train::trainer::Silent)
         .unwrap_err()
         .to_string();
@@ -191,14 +200,14 @@ fn resumed_run_writes_the_same_model_as_a_straight_run() {
 
 #[test]
 fn init_fine_tunes_keeping_features_normalisation_and_size() {
-    let Some((corpus, dir)) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let j = job(&corpus, dir.path().join("base.safetensors"), 1);
+    let j = fx.job("base", 1);
     let (_, base) = train(&j);
     let base = Model::from_bytes(&base).unwrap();
-    let mut tune = job(&corpus, dir.path().join("tuned.safetensors"), 1);
-    tune.init = Some(dir.path().join("base.safetensors"));
+    let mut tune = fx.job("tuned", 1);
+    tune.init = Some(j.output.clone());
     // The recipe asks for another size; the initial model's wins.
     tune.recipe.hidden = 16;
     let (_, tuned) = train(&tune);
@@ -208,24 +217,22 @@ fn init_fine_tunes_keeping_features_normalisation_and_size() {
     assert_eq!(tuned.norm_std(), base.norm_std());
     assert_eq!(tuned.metadata().features, base.metadata().features);
     assert_ne!(tuned.weights(), base.weights());
-    let from = tuned.metadata().provenance["fine_tuned_from"]
-        .as_str()
-        .unwrap();
+    let from = provenance_text(&tuned, "fine_tuned_from");
     assert!(from.contains("base.safetensors"), "{from}");
 }
 
 #[test]
 fn phone_targets_make_a_phone_model() {
-    let Some((corpus, dir)) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let mut j = job(&corpus, dir.path().join("phones.safetensors"), 1);
+    let mut j = fx.job("phones", 1);
     j.outputs = ModelOutputs::Phones;
     let (report, bytes) = train(&j);
     assert_eq!(report.train.files, 4);
     let model = Model::from_bytes(&bytes).unwrap();
     assert_eq!(model.outputs(), ModelOutputs::Phones);
     assert_eq!(model.weights().classes, 40);
-    let description = model.metadata().provenance["description"].as_str().unwrap();
+    let description = provenance_text(&model, "description");
     assert!(description.contains("phone model"), "{description}");
 }
