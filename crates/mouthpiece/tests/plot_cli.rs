@@ -4,7 +4,7 @@
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use common::{arg, printed};
@@ -108,29 +108,36 @@ fn assert_chart_of_three_series(png: &Path, min_pixels: usize) {
     }
 }
 
+/// Plots `data` with `flags` and the title and axis names `labels`: it must report `summary`,
+/// draw three series (more than `min_pixels` pixels of each colour) and refuse to overwrite the
+/// PNG without `--force`. Returns the folder and the data file in it.
+fn assert_plots_three_series(
+    data: &str,
+    flags: &[&str],
+    labels: [&str; 3],
+    summary: &str,
+    min_pixels: usize,
+) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let data_file = dir.path().join("data.tsv");
+    std::fs::write(&data_file, data).unwrap();
+    let out_png = dir.path().join("chart.png");
+    let mut args = vec![arg(&data_file), "-o", arg(&out_png)];
+    args.extend_from_slice(flags);
+    let title_at = args.len() + 1;
+    let [title, x_label, y_label] = labels;
+    args.extend(["--title", title, "--x-label", x_label, "--y-label", y_label]);
+    plot_succeeds(&args, summary);
+    assert_chart_of_three_series(&out_png, min_pixels);
+    assert_overwrites_only_with_force(&args, title_at, &out_png);
+    (dir, data_file)
+}
+
 #[test]
 fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("runs.tsv");
-    std::fs::write(&data, DATA).unwrap();
-    let out_png = dir.path().join("runs.png");
-    let args = [
-        arg(&data),
-        "-o",
-        arg(&out_png),
-        "--title",
-        "Accuracy by epoch",
-        "--x-label",
-        "epoch",
-        "--y-label",
-        "12-set accuracy",
-    ];
-    plot_succeeds(&args, "3 series, 7 points");
-
     // Two lines with error bars, and one point (plus each legend swatch).
-    assert_chart_of_three_series(&out_png, 50);
-
-    assert_overwrites_only_with_force(&args, 4, &out_png);
+    let labels = ["Accuracy by epoch", "epoch", "12-set accuracy"];
+    assert_plots_three_series(DATA, &[], labels, "3 series, 7 points", 50);
 }
 
 #[test]
@@ -192,32 +199,14 @@ Mouthpiece\tW-Oo\t3.9
 
 #[test]
 fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("usage.tsv");
-    std::fs::write(&data, USAGE).unwrap();
-    let out_png = dir.path().join("usage.png");
-    let args = [
-        arg(&data),
-        "-o",
-        arg(&out_png),
-        "--bars",
-        "--title",
-        "Viseme usage per style",
-        "--x-label",
-        "viseme",
-        "--y-label",
-        "% of frames",
-    ];
-    plot_succeeds(&args, "3 series, 4 categories, 11 bars");
-
     // Bars several pixels wide and tall, plus the legend swatch.
-    assert_chart_of_three_series(&out_png, 1000);
+    let labels = ["Viseme usage per style", "viseme", "% of frames"];
+    let summary = "3 series, 4 categories, 11 bars";
+    let (dir, data) = assert_plots_three_series(USAGE, &["--bars"], labels, summary, 1000);
     // Not the line chart of the same file (which refuses it: `x` is not a number there).
     let lines = plot(&[arg(&data), "-o", arg(&dir.path().join("lines.png"))]);
     assert_eq!(lines.status.code(), Some(1), "{}", printed(&lines));
     assert!(printed(&lines).contains(":3: `x` is \"Neutral\": not a number"));
-
-    assert_overwrites_only_with_force(&args, 5, &out_png);
 }
 
 #[test]
