@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::{clip, mouthpiece, stderr, with_seeded_model};
+use common::{arg, clip, mouthpiece, stderr, with_seeded_model};
 use mouthpiece_core::Fps;
 use mouthpiece_io::cues::{read_cues, write_cues, CueFormat, CueTrack, WriteOptions};
 use serde_json::Value;
@@ -20,6 +20,31 @@ fn rhubarb_in(dir: &Path, args: &[&str], model: Option<&Path>) -> Output {
         None => cmd.env_remove("MOUTHPIECE_MODEL"),
     };
     cmd.output().unwrap()
+}
+
+/// What most tests run `rhubarb` with: a scratch folder holding a seeded model, and the clip.
+struct Setup {
+    tmp: tempfile::TempDir,
+    model: PathBuf,
+    input: PathBuf,
+}
+
+impl Setup {
+    fn new() -> Setup {
+        let (tmp, model) = with_seeded_model();
+        let input = clip();
+        Setup { tmp, model, input }
+    }
+
+    /// The clip as a command-line argument.
+    fn input_arg(&self) -> &str {
+        arg(&self.input)
+    }
+
+    /// Runs `rhubarb ARGS…` in the scratch folder with the seeded model.
+    fn rhubarb(&self, args: &[&str]) -> Output {
+        rhubarb_in(self.tmp.path(), args, Some(&self.model))
+    }
 }
 
 fn text(bytes: &[u8]) -> String {
@@ -55,9 +80,8 @@ const EXTENDED: [&str; 8] = ["GHX", "", "G", "H", "X", "GH", "GX", "HX"];
 
 #[test]
 fn with_all_extended_shapes_the_file_is_what_sync_writes() {
-    let (tmp, model) = with_seeded_model();
-    let input = clip();
-    let input_arg = input.to_str().unwrap();
+    let setup = Setup::new();
+    let input_arg = setup.input_arg();
     // (rhubarb options, the same settings for sync)
     let mut cases: Vec<(Vec<&str>, Vec<&str>)> = ["tsv", "json", "xml"]
         .into_iter()
@@ -79,10 +103,10 @@ fn with_all_extended_shapes_the_file_is_what_sync_writes() {
         cases.push((r, s));
     }
     for (rhubarb_args, sync_args) in cases {
-        let out = tmp.path().join("rhubarb.out");
+        let out = setup.tmp.path().join("rhubarb.out");
         let mut args = rhubarb_args.clone();
         args.extend(["-q", "-o", out.to_str().unwrap(), input_arg]);
-        let r = rhubarb_in(tmp.path(), &args, Some(&model));
+        let r = setup.rhubarb(&args);
         assert!(r.status.success(), "{args:?}: {}", stderr(&r));
         assert!(r.stdout.is_empty(), "{args:?} wrote to stdout with -o");
         let mut args = vec![
@@ -91,14 +115,14 @@ fn with_all_extended_shapes_the_file_is_what_sync_writes() {
             "--set",
             "rhubarb",
             "-m",
-            model.to_str().unwrap(),
+            arg(&setup.model),
         ];
         args.extend(&sync_args);
         let s = mouthpiece(&args);
         assert!(s.status.success(), "{args:?}: {}", stderr(&s));
         let ours = std::fs::read_to_string(&out).unwrap();
         assert_eq!(
-            with_file_name(&ours, &input),
+            with_file_name(&ours, &setup.input),
             text(&s.stdout),
             "{rhubarb_args:?}"
         );
@@ -107,9 +131,8 @@ fn with_all_extended_shapes_the_file_is_what_sync_writes() {
 
 #[test]
 fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
-    let (tmp, model) = with_seeded_model();
-    let input = clip();
-    let input_arg = input.to_str().unwrap();
+    let setup = Setup::new();
+    let input_arg = setup.input_arg();
     // The full animation, at each engine rate a DAT option asks for (15 fps DAT is made from
     // the 24 fps animation: the engine has no 15 fps).
     let full = |fps: &str| {
@@ -123,7 +146,7 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
             "--fps",
             fps,
             "-m",
-            model.to_str().unwrap(),
+            arg(&setup.model),
         ]);
         assert!(s.status.success(), "{}", stderr(&s));
         read_cues(&text(&s.stdout), CueFormat::Json, "sync").unwrap()
@@ -165,11 +188,14 @@ fn every_shape_subset_is_syncs_animation_in_rhubarbs_basic_shapes() {
                 args.push("--datUsePrestonBlair");
             }
             args.push(input_arg);
-            let r = rhubarb_in(tmp.path(), &args, Some(&model));
+            let r = setup.rhubarb(&args);
             assert!(r.status.success(), "{args:?}: {}", stderr(&r));
             let want = text(&want).replace(
                 &format!("\"{input_arg}\""),
-                &format!("\"{}\"", std::path::absolute(&input).unwrap().display()),
+                &format!(
+                    "\"{}\"",
+                    std::path::absolute(&setup.input).unwrap().display()
+                ),
             );
             assert_eq!(text(&r.stdout), want, "{args:?}");
         }
@@ -223,6 +249,15 @@ fn json_lines(stderr: &str) -> Vec<Value> {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
         .collect()
+}
+
+/// Why a `--machineReadable` run failed: it must exit with 1 and end its JSON lines on stderr
+/// with a `failure` event.
+fn failure_reason(out: &Output) -> String {
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(out));
+    let failure = json_lines(&stderr(out)).pop().unwrap();
+    assert_eq!(failure["type"], "failure", "{failure}");
+    failure["reason"].as_str().unwrap().to_string()
 }
 
 /// The keys of a JSON object, in order, nested objects' keys after their own.
@@ -461,26 +496,19 @@ fn version_help_progress_and_quiet_look_like_rhubarbs() {
 
 #[test]
 fn mouthpiece_rhubarb_is_the_rhubarb_executable() {
-    let (tmp, model) = with_seeded_model();
-    let input = clip();
+    let setup = Setup::new();
     for args in [
         vec!["--version"],
         vec!["--help"],
-        vec!["-f", "yaml", input.to_str().unwrap()],
-        vec![
-            "-f",
-            "json",
-            "--machineReadable",
-            "-q",
-            input.to_str().unwrap(),
-        ],
+        vec!["-f", "yaml", setup.input_arg()],
+        vec!["-f", "json", "--machineReadable", "-q", setup.input_arg()],
     ] {
-        let direct = rhubarb_in(tmp.path(), &args, Some(&model));
+        let direct = setup.rhubarb(&args);
         let sub = Command::new(env!("CARGO_BIN_EXE_mouthpiece"))
             .arg("rhubarb")
             .args(&args)
-            .env("MOUTHPIECE_MODEL", &model)
-            .current_dir(tmp.path())
+            .env("MOUTHPIECE_MODEL", &setup.model)
+            .current_dir(setup.tmp.path())
             .output()
             .unwrap();
         assert_eq!(sub.status.code(), direct.status.code(), "{args:?}");
@@ -491,9 +519,8 @@ fn mouthpiece_rhubarb_is_the_rhubarb_executable() {
 
 #[test]
 fn the_dialog_file_is_read_and_a_missing_phone_model_announced() {
-    let (tmp, model) = with_seeded_model();
-    let input = clip();
-    let input_arg = input.to_str().unwrap();
+    let setup = Setup::new();
+    let input_arg = setup.input_arg();
     // A viseme model where the phone model should be: transcript mode cannot run, and says so.
     let run = |extra: &[&str]| {
         let mut args = vec!["-f", "json", "--machineReadable"];
@@ -501,33 +528,26 @@ fn the_dialog_file_is_read_and_a_missing_phone_model_announced() {
         args.push(input_arg);
         Command::new(env!("CARGO_BIN_EXE_rhubarb"))
             .args(&args)
-            .current_dir(tmp.path())
-            .env("MOUTHPIECE_MODEL", &model)
-            .env("MOUTHPIECE_PHONE_MODEL", &model)
+            .current_dir(setup.tmp.path())
+            .env("MOUTHPIECE_MODEL", &setup.model)
+            .env("MOUTHPIECE_PHONE_MODEL", &setup.model)
             .output()
             .unwrap()
     };
     let missing = run(&["-d", "no-such-script.txt"]);
-    assert_eq!(missing.status.code(), Some(1));
-    let failure = json_lines(&stderr(&missing)).pop().unwrap();
-    assert_eq!(failure["type"], "failure");
-    assert!(failure["reason"]
-        .as_str()
-        .unwrap()
-        .contains("no-such-script.txt"));
+    let reason = failure_reason(&missing);
+    assert!(reason.contains("no-such-script.txt"), "{reason}");
     assert!(missing.stdout.is_empty());
 
-    std::fs::write(tmp.path().join("latin1.txt"), b"caf\xe9\n").unwrap();
-    let not_utf8 = run(&["-d", "latin1.txt"]);
-    assert_eq!(not_utf8.status.code(), Some(1));
-    let failure = json_lines(&stderr(&not_utf8)).pop().unwrap();
-    assert!(failure["reason"]
-        .as_str()
-        .unwrap()
-        .contains("latin1.txt: the script is not UTF-8"));
+    std::fs::write(setup.tmp.path().join("latin1.txt"), b"caf\xe9\n").unwrap();
+    let reason = failure_reason(&run(&["-d", "latin1.txt"]));
+    assert!(
+        reason.contains("latin1.txt: the script is not UTF-8"),
+        "{reason}"
+    );
 
     std::fs::write(
-        tmp.path().join("script.txt"),
+        setup.tmp.path().join("script.txt"),
         "It was a dark and stormy night.\n",
     )
     .unwrap();
@@ -550,10 +570,9 @@ fn the_dialog_file_is_read_and_a_missing_phone_model_announced() {
 
 #[test]
 fn failures_after_start_keep_the_machine_readable_channel() {
-    let (tmp, model) = with_seeded_model();
-    let input = clip();
-    let input_arg = input.to_str().unwrap();
-    let out_file = tmp.path().join("cues.json");
+    let setup = Setup::new();
+    let input_arg = setup.input_arg();
+    let out_file = setup.tmp.path().join("cues.json");
     for (args, reason) in [
         (vec!["--threads", "0"], "Thread count must be 1 or higher."),
         (
@@ -564,7 +583,7 @@ fn failures_after_start_keep_the_machine_readable_channel() {
         let mut all = vec!["--machineReadable", "-o", out_file.to_str().unwrap()];
         all.extend(args);
         all.push(input_arg);
-        let out = rhubarb_in(tmp.path(), &all, Some(&model));
+        let out = setup.rhubarb(&all);
         assert_eq!(out.status.code(), Some(1), "{all:?}");
         let text = stderr(&out);
         assert!(
@@ -575,39 +594,29 @@ fn failures_after_start_keep_the_machine_readable_channel() {
         assert!(!out_file.exists(), "nothing is written on failure");
     }
     // A model that is not one fails inside the run, in the JSON channel, naming the file.
-    let bad_model = tmp.path().join("bad.safetensors");
+    let bad_model = setup.tmp.path().join("bad.safetensors");
     std::fs::write(&bad_model, "nonsense").unwrap();
     let out = rhubarb_in(
-        tmp.path(),
+        setup.tmp.path(),
         &["--machineReadable", input_arg],
         Some(&bad_model),
     );
-    assert_eq!(out.status.code(), Some(1));
-    let failure = json_lines(&stderr(&out)).pop().unwrap();
-    assert_eq!(failure["type"], "failure");
-    assert!(failure["reason"]
-        .as_str()
-        .unwrap()
-        .contains("bad.safetensors"));
+    let reason = failure_reason(&out);
+    assert!(reason.contains("bad.safetensors"), "{reason}");
 }
 
 #[test]
 fn the_log_file_gets_the_entries_of_its_level() {
-    let (tmp, model) = with_seeded_model();
-    let input = clip();
-    let log = tmp.path().join("rhubarb.log");
-    let out = rhubarb_in(
-        tmp.path(),
-        &[
-            "-q",
-            "--logFile",
-            log.to_str().unwrap(),
-            "--logLevel",
-            "Info",
-            input.to_str().unwrap(),
-        ],
-        Some(&model),
-    );
+    let setup = Setup::new();
+    let log = setup.tmp.path().join("rhubarb.log");
+    let out = setup.rhubarb(&[
+        "-q",
+        "--logFile",
+        arg(&log),
+        "--logLevel",
+        "Info",
+        setup.input_arg(),
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = std::fs::read_to_string(&log).unwrap();
     let lines: Vec<&str> = text.lines().collect();
@@ -615,7 +624,7 @@ fn the_log_file_gets_the_entries_of_its_level() {
         lines[0],
         format!(
             "[Info] Application startup. Input file: {}.",
-            input.display()
+            setup.input.display()
         )
     );
     assert_eq!(
