@@ -69,7 +69,9 @@ fn assert_overwrites_only_with_force(args: &[&str], title_at: usize, png: &Path)
 
 /// Each (file content, expected message after the file name) is refused with exit 1, no panic
 /// and no PNG written.
-fn assert_each_case_is_refused(dir: &Path, cases: &[(&str, &str)], flags: &[&str]) {
+fn assert_each_case_is_refused(cases: &[(&str, &str)], flags: &[&str]) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let out_png = dir.join("out.png");
     for (i, (content, expected)) in cases.iter().enumerate() {
         let data = dir.join(format!("bad{i}.tsv"));
@@ -142,8 +144,6 @@ fn writes_a_png_with_every_series_colour_and_refuses_to_overwrite_it() {
 
 #[test]
 fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let out_png = dir.path().join("out.png");
     let cases = [
         (
             "series\tx\ty\na\t1\t0.5\na\t2\tabc\n",
@@ -163,8 +163,10 @@ fn bad_data_is_reported_with_file_and_line_and_writes_nothing() {
             ":2: `low` 0.6 is above `high` 0.4",
         ),
     ];
-    assert_each_case_is_refused(dir.path(), &cases, &[]);
+    assert_each_case_is_refused(&cases, &[]);
 
+    let dir = tempfile::tempdir().unwrap();
+    let out_png = dir.path().join("out.png");
     let missing = dir.path().join("missing.tsv");
     let out = plot(&[arg(&missing), "-o", arg(&out_png)]);
     assert_eq!(out.status.code(), Some(1));
@@ -211,7 +213,6 @@ fn bars_writes_a_png_of_every_series_and_refuses_to_overwrite_it() {
 
 #[test]
 fn bars_report_bad_data_with_file_and_line_and_write_nothing() {
-    let dir = tempfile::tempdir().unwrap();
     let cases = [
         (
             "series\tx\ty\na\tAh\t12\na\tEe\tlots\n",
@@ -231,5 +232,5 @@ fn bars_report_bad_data_with_file_and_line_and_write_nothing() {
         ),
         ("series\tx\ty\n", ": no data lines after the header"),
     ];
-    assert_each_case_is_refused(dir.path(), &cases, &["--bars"]);
+    assert_each_case_is_refused(&cases, &["--bars"]);
 }
