@@ -239,12 +239,12 @@ fn phone_targets_make_a_phone_model() {
 
 #[test]
 fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
-    let Some((corpus, dir)) = setup() else {
+    let Some(fixture) = setup() else {
         return;
     };
-    let plain = job(&corpus, dir.path().join("plain.safetensors"), 1);
+    let plain = fixture.job("plain", 1);
     let (_, plain) = train(&plain);
-    let mut aux = job(&corpus, dir.path().join("aux.safetensors"), 2);
+    let mut aux = fixture.job("aux", 2);
     aux.recipe.phone_loss = 0.5;
     let (report, bytes) = train(&aux);
     let model = Model::from_bytes(&bytes).unwrap();
@@ -259,7 +259,7 @@ fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
     let recipe = &model.metadata().provenance["recipe"];
     assert_eq!(recipe["phone_loss"], 0.5);
     // A resumed run carries the auxiliary head through its checkpoint.
-    let mut resumed = job(&corpus, dir.path().join("aux-resumed.safetensors"), 1);
+    let mut resumed = fixture.job("aux-resumed", 1);
     resumed.recipe.phone_loss = 0.5;
     train(&resumed);
     resumed.epochs = Some(2);
@@ -267,7 +267,7 @@ fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
     assert_eq!(train(&resumed).1, bytes);
     assert_eq!(report.history.len(), 2);
     // A phone model has nothing to add.
-    let mut phones = job(&corpus, dir.path().join("p.safetensors"), 1);
+    let mut phones = fixture.job("p", 1);
     (phones.outputs, phones.recipe.phone_loss) = (ModelOutputs::Phones, 0.5);
     let err = run(&phones, &mut mouthpiece_train::trainer::Silent).unwrap_err();
     assert!(
