@@ -245,6 +245,18 @@ pub fn load_corpus(corpus: &Corpus, opts: &LoadOptions<'_>) -> (Dataset, DataSum
             }),
         }
     }
+    let without_phones = data
+        .utterances
+        .iter()
+        .filter(|u| u.phones.is_empty())
+        .count();
+    if opts.aux_phones && without_phones > 0 {
+        summary.warnings.push(format!(
+            "{without_phones} of {} files have no phones tier (only TextGrid labels do); the \
+             auxiliary phone loss leaves them out",
+            data.utterances.len()
+        ));
+    }
     summary.files = data.utterances.len();
     summary.steps = data.steps();
     summary.minutes = data.minutes();
@@ -284,17 +296,10 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadEr
             .collect(),
         ModelOutputs::Phones => phone_labels(item, steps)?,
     };
-    let mut warnings = warnings;
-    let phones = match opts.aux_phones {
-        true if item.label_kind == LabelKind::TextGrid => phone_labels(item, steps)?,
-        true => {
-            warnings.push(format!(
-                "{}: no phones to learn from ({} labels); the auxiliary phone loss leaves it out",
-                item.rel.display(),
-                item.label_kind.id()
-            ));
-            Vec::new()
-        }
+    // Items without phones (labels other than TextGrids) are left out of the auxiliary loss;
+    // load_corpus says how many.
+    let phones = match opts.aux_phones && item.label_kind == LabelKind::TextGrid {
+        true => phone_labels(item, steps)?,
         false => Vec::new(),
     };
     let utterance = Utterance {

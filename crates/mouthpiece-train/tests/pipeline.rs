@@ -275,3 +275,42 @@ fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
         "{err}"
     );
 }
+
+#[test]
+fn files_without_phones_are_left_out_of_the_phone_loss_and_counted() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    let corpus = fx.dir.path().join("corpus/spk");
+    std::fs::create_dir_all(&corpus).unwrap();
+    for stem in ["austen-0870", "austen-0880"] {
+        for ext in ["flac", "TextGrid"] {
+            let name = format!("{stem}.{ext}");
+            std::fs::copy(fx.corpus.join(&name), corpus.join(&name)).unwrap();
+        }
+    }
+    // A Rhubarb track (no phones) over the length of a third file's phones.
+    let phones = mouthpiece_io::corpus::read_phones(&fx.corpus.join("austen-0890.TextGrid"));
+    let end = phones.unwrap().last().unwrap().end;
+    std::fs::copy(
+        fx.corpus.join("austen-0890.flac"),
+        corpus.join("track.flac"),
+    )
+    .unwrap();
+    let tsv = format!("0.00\tX\n0.40\tB\n0.80\tC\n1.20\tF\n{end:.2}\tX\n");
+    std::fs::write(corpus.join("track.tsv"), tsv).unwrap();
+
+    let mut j = job(&fx.dir.path().join("corpus"), fx.model_path("m"), 1);
+    j.val_corpora = vec![fx.corpus.join("austen-0930.flac")];
+    j.recipe.phone_loss = 0.5;
+    let (report, _) = train(&j);
+    assert_eq!(report.train.files, 3);
+    let counted: Vec<&String> = report
+        .train
+        .warnings
+        .iter()
+        .filter(|w| w.contains("no phones tier"))
+        .collect();
+    assert_eq!(counted.len(), 1, "{:?}", report.train.warnings);
+    assert!(counted[0].starts_with("1 of 3 files"), "{}", counted[0]);
+}
