@@ -26,6 +26,20 @@ impl Fixture {
     fn model_path(&self, name: &str) -> PathBuf {
         self.dir.path().join(format!("{name}.safetensors"))
     }
+
+    /// A corpus in the scratch folder (returned: its speaker folder `spk`) with these clips and
+    /// their TextGrids.
+    fn corpus_of(&self, stems: &[&str]) -> PathBuf {
+        let corpus = self.dir.path().join("corpus/spk");
+        std::fs::create_dir_all(&corpus).unwrap();
+        for stem in stems {
+            for ext in ["flac", "TextGrid"] {
+                let name = format!("{stem}.{ext}");
+                std::fs::copy(self.corpus.join(&name), corpus.join(&name)).unwrap();
+            }
+        }
+        corpus
+    }
 }
 
 /// The fixture, or `None` with a note where the fixtures are absent.
@@ -134,14 +148,7 @@ fn bad_files_are_rejected_by_name_and_the_rest_train() {
     let Some(fx) = setup() else {
         return;
     };
-    let corpus = fx.dir.path().join("corpus/spk");
-    std::fs::create_dir_all(&corpus).unwrap();
-    for stem in ["austen-0870", "austen-0880", "austen-0890"] {
-        for ext in ["flac", "TextGrid"] {
-            let name = format!("{stem}.{ext}");
-            std::fs::copy(fx.corpus.join(&name), corpus.join(&name)).unwrap();
-        }
-    }
+    let corpus = fx.corpus_of(&["austen-0870", "austen-0880", "austen-0890"]);
     // Not audio, labels present; labels of another, longer file; audio without labels.
     std::fs::write(corpus.join("garbage.flac"), b"definitely not flac").unwrap();
     for (from, to) in [
@@ -239,12 +246,11 @@ fn phone_targets_make_a_phone_model() {
 
 #[test]
 fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
-    let Some(fixture) = setup() else {
+    let Some(fx) = setup() else {
         return;
     };
-    let plain = fixture.job("plain", 1);
-    let (_, plain) = train(&plain);
-    let mut aux = fixture.job("aux", 2);
+    let (_, plain) = train(&fx.job("plain", 1));
+    let mut aux = fx.job("aux", 2);
     aux.recipe.phone_loss = 0.5;
     let (report, bytes) = train(&aux);
     let model = Model::from_bytes(&bytes).unwrap();
@@ -259,7 +265,7 @@ fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
     let recipe = &model.metadata().provenance["recipe"];
     assert_eq!(recipe["phone_loss"], 0.5);
     // A resumed run carries the auxiliary head through its checkpoint.
-    let mut resumed = fixture.job("aux-resumed", 1);
+    let mut resumed = fx.job("aux-resumed", 1);
     resumed.recipe.phone_loss = 0.5;
     train(&resumed);
     resumed.epochs = Some(2);
@@ -267,7 +273,7 @@ fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
     assert_eq!(train(&resumed).1, bytes);
     assert_eq!(report.history.len(), 2);
     // A phone model has nothing to add.
-    let mut phones = fixture.job("p", 1);
+    let mut phones = fx.job("p", 1);
     (phones.outputs, phones.recipe.phone_loss) = (ModelOutputs::Phones, 0.5);
     let err = run(&phones, &mut mouthpiece_train::trainer::Silent).unwrap_err();
     assert!(
@@ -281,14 +287,7 @@ fn files_without_phones_are_left_out_of_the_phone_loss_and_counted() {
     let Some(fx) = setup() else {
         return;
     };
-    let corpus = fx.dir.path().join("corpus/spk");
-    std::fs::create_dir_all(&corpus).unwrap();
-    for stem in ["austen-0870", "austen-0880"] {
-        for ext in ["flac", "TextGrid"] {
-            let name = format!("{stem}.{ext}");
-            std::fs::copy(fx.corpus.join(&name), corpus.join(&name)).unwrap();
-        }
-    }
+    let corpus = fx.corpus_of(&["austen-0870", "austen-0880"]);
     // A Rhubarb track (no phones) over the length of a third file's phones.
     let phones = mouthpiece_io::corpus::read_phones(&fx.corpus.join("austen-0890.TextGrid"));
     let end = phones.unwrap().last().unwrap().end;
