@@ -44,9 +44,10 @@ pub struct AlignConfig {
     pub min_phone_steps: usize,
     /// A word or pause is credible when its aligned phones are, on average per step, at most
     /// this far (natural log) below the free phone loop's best path. On the dev speakers
-    /// (docs/transcript.md) 3 kept 0.8 points more frames of the own scripts on the reference
-    /// than 2, refused as much of the wrong ones, and did better with the damaged ones; from
-    /// 3.5 the wrong scripts start to be taken.
+    /// (docs/transcript.md) 2.5 kept 0.5 points more frames of the own scripts on the reference
+    /// than 2 and refused as much of the wrong ones; 3 kept 0.3 more again, but with
+    /// posteriors a third of whose steps are confused (`tests/vcc_oracle.rs`, a stand-in for a
+    /// voice the phone model knows less well) wrong scripts then cost more than a point.
     pub max_deficit: f32,
     /// Below this share of credible speech the whole file is animated from the audio alone.
     pub min_credible_share: f64,
@@ -63,7 +64,7 @@ impl Default for AlignConfig {
     fn default() -> Self {
         AlignConfig {
             min_phone_steps: 3,
-            max_deficit: 3.0,
+            max_deficit: 2.5,
             min_credible_share: 0.5,
             band_s: 30.0,
             prior_scale: 0.7,
