@@ -25,8 +25,10 @@ use serde_json::Value;
 
 const FPS: usize = 24;
 
-/// Delays tried per frame to find where in a frame a capture started (2.6 ms apart).
-const PHASES: usize = 16;
+/// Delays tried per frame to find where in a frame a capture started (0.87 ms apart). At 16
+/// (2.6 ms apart) the delay left over, up to 1.3 ms, moved the comparison by more than a point
+/// in some runs (a capture 41 samples into a frame: 78.7% through the server against 79.9%).
+const PHASES: usize = 48;
 
 /// The sink rate of the accuracy test.
 const PHASE_TEST_RATE: u32 = 16_000;
