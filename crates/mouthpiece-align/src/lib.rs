@@ -304,16 +304,18 @@ impl Alignment {
         fps: u32,
         audio_only: impl FnOnce() -> Result<Vec<Viseme>, E>,
     ) -> Result<Vec<Viseme>, E> {
-        let falls_back = |k: usize| {
-            let centre = (k as f64 + 0.5) / fps as f64;
-            self.fallback
-                .iter()
-                .any(|r| r.start <= centre && centre < r.end)
-        };
-        if self.phones.is_empty() || (0..frame_count).all(falls_back) {
+        let falls_back: Vec<bool> = (0..frame_count)
+            .map(|k| {
+                let centre = (k as f64 + 0.5) / fps as f64;
+                self.fallback
+                    .iter()
+                    .any(|r| r.start <= centre && centre < r.end)
+            })
+            .collect();
+        if self.phones.is_empty() || falls_back.iter().all(|&f| f) {
             return audio_only();
         }
-        let audio_only = match (0..frame_count).any(falls_back) {
+        let audio_only = match falls_back.contains(&true) {
             true => audio_only()?,
             false => Vec::new(),
         };
@@ -322,7 +324,7 @@ impl Alignment {
             .map(|track| track.frames)
             .unwrap_or_default();
         let frames: Vec<Viseme> = (0..frame_count)
-            .map(|k| match falls_back(k) {
+            .map(|k| match falls_back[k] {
                 true => audio_only.get(k).copied().unwrap_or(Viseme::REST),
                 false => scripted.get(k).copied().unwrap_or(Viseme::REST),
             })

@@ -18,6 +18,6 @@ pub mod pipeline;
 
 pub use model::{builtin_model, load_file_model, load_model, load_phone_model, ModelSourceError};
 pub use pipeline::{
-    decode_stream, first_bad_sample, sync_buffer, sync_file, sync_frames, sync_stream, CueStarts,
-    Decoded, SyncError, SyncOptions, Synced,
+    decode_stream, first_bad_sample, frame_cue_starts, sync_buffer, sync_file, sync_frames,
+    sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
 };

@@ -80,22 +80,46 @@ impl Decoded {
     }
 
     /// The cue track of `frames` (one viseme per output frame, from the first) in the options'
-    /// chart: a cue wherever the shape changes; silent audio is one rest cue, as the silence
-    /// warning promises.
+    /// chart ([`frame_cue_starts`]; silent audio is one rest cue).
     pub fn track(&self, options: &SyncOptions, frames: &[Viseme]) -> CueTrack {
-        let set = options.set;
-        let mut cues = CueStarts::new(set);
-        if !self.audio.silent {
-            for (k, &viseme) in frames.iter().enumerate() {
-                cues.push_shape(options.fps.frame_start(k as u64), set.shape(viseme));
-            }
-        }
-        CueTrack::from_starts(
-            self.sound_file.clone(),
-            self.audio.duration_s,
-            cues.into_starts(),
-        )
+        let starts = frame_cue_starts(frames, options.fps, |v| options.set.shape(v));
+        clip_track(self.sound_file.clone(), &self.audio, options.set, starts)
     }
+}
+
+/// Cue starts from one viseme per output frame (frame k starts at `fps.frame_start(k)`): a cue
+/// wherever the shape changes; no frames is one rest cue.
+pub fn frame_cue_starts(
+    frames: &[Viseme],
+    fps: Fps,
+    shape: impl Fn(Viseme) -> &'static str,
+) -> Vec<(f64, &'static str)> {
+    let mut starts: Vec<(f64, &'static str)> = Vec::new();
+    for (k, &v) in frames.iter().enumerate() {
+        let s = shape(v);
+        if starts.last().is_none_or(|&(_, prev)| prev != s) {
+            starts.push((fps.frame_start(k as u64), s));
+        }
+    }
+    if starts.is_empty() {
+        starts.push((0.0, shape(Viseme::REST)));
+    }
+    starts
+}
+
+/// The clip's cue track from its cue starts. Silent audio is one rest cue: the silence warning
+/// promises a mouth at rest, and a model may make shapes of a noise floor.
+fn clip_track(
+    sound_file: String,
+    audio: &AudioInfo,
+    set: VisemeSet,
+    starts: Vec<(f64, &'static str)>,
+) -> CueTrack {
+    let starts = match audio.silent {
+        true => vec![(0.0, set.shape(Viseme::REST))],
+        false => starts,
+    };
+    CueTrack::from_starts(sound_file, audio.duration_s, starts)
 }
 
 /// Lip-syncs the audio file at `path` (any format and rate `mouthpiece sync` reads). The track's
@@ -152,12 +176,7 @@ pub fn sync_stream(
     let audio = decode(&mut |block| lipsync.push(block, &mut on_event))?;
     check_complete(&audio, options)?;
     lipsync.finish(&mut on_event);
-    // The silence warning promises a mouth at rest; a model may make shapes of a noise floor.
-    let starts = match audio.silent {
-        true => vec![(0.0, options.set.shape(Viseme::REST))],
-        false => cues.into_starts(),
-    };
-    let track = CueTrack::from_starts(sound_file, audio.duration_s, starts);
+    let track = clip_track(sound_file, &audio, options.set, cues.into_starts());
     Ok(Synced { audio, track })
 }
 
@@ -233,13 +252,9 @@ impl CueStarts {
 
     /// Takes one output frame.
     pub fn push(&mut self, event: &VisemeEvent<'_>) {
-        self.push_shape(event.time, self.set.shape(event.viseme));
-    }
-
-    /// Takes one output frame's start and shape.
-    fn push_shape(&mut self, time: f64, shape: &'static str) {
+        let shape = self.set.shape(event.viseme);
         if self.starts.last().is_none_or(|&(_, prev)| prev != shape) {
-            self.starts.push((time, shape));
+            self.starts.push((event.time, shape));
         }
     }
 

@@ -390,7 +390,7 @@ fn load_data(
         style: job.style,
         outputs: job.outputs,
         cache: cache.as_ref(),
-        aux_phones: job.recipe.phone_loss > 0.0,
+        aux_phones: job.recipe.aux_classes() > 0,
     };
     // Loading is embarrassingly parallel: use every core whatever the training thread count.
     let pool = rayon::ThreadPoolBuilder::new().build()?;

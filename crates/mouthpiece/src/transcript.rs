@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use mouthpiece_align::{align, AlignConfig, Alignment, PhonePosteriors, Script};
 use mouthpiece_core::posteriors::posteriors;
-use mouthpiece_core::{Fps, Model, Viseme};
+use mouthpiece_core::Model;
 use mouthpiece_io::labels::{Interval, TextGrid, Tier, TierKind};
 
 /// Reads a script file: UTF-8 text (a byte-order mark is allowed).
@@ -30,25 +30,6 @@ pub fn align_samples(phone_model: &Model, script: &Script, samples: &[f32]) -> R
     let posteriors = PhonePosteriors::new(p.classes, p.step_ms, &p.probs)
         .context("the phone model cannot be used for transcript mode")?;
     Ok(align(script, &posteriors, &AlignConfig::default()))
-}
-
-/// Cue starts (a cue wherever the shape changes) from one viseme per frame.
-pub fn cue_starts(
-    frames: &[Viseme],
-    fps: Fps,
-    shape: impl Fn(Viseme) -> &'static str,
-) -> Vec<(f64, &'static str)> {
-    let mut starts: Vec<(f64, &'static str)> = Vec::new();
-    for (k, &v) in frames.iter().enumerate() {
-        let s = shape(v);
-        if starts.last().is_none_or(|&(_, prev)| prev != s) {
-            starts.push((fps.frame_start(k as u64), s));
-        }
-    }
-    if starts.is_empty() {
-        starts.push((0.0, shape(Viseme::REST)));
-    }
-    starts
 }
 
 /// Each note as a warning naming its file: the script's about the script, the alignment's

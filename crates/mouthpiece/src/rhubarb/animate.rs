@@ -140,7 +140,7 @@ pub fn animate(
     let starts = if audio.silent {
         vec![(0.0, shapes.rest())]
     } else {
-        crate::transcript::cue_starts(&frames, fps, |v| shapes.shape(v))
+        mouthpiece_sync::frame_cue_starts(&frames, fps, |v| shapes.shape(v))
     };
     let track = CueTrack::from_starts(sound_file(&settings.input), audio.duration_s, starts);
     write(&track, settings, target)
