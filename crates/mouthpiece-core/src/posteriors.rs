@@ -47,31 +47,37 @@ pub(crate) fn posteriors_with_tail(
     let steps = samples.len().div_ceil(config.hop) + tail;
     let mut padded = samples.to_vec();
     padded.resize((steps + shift) * config.hop, 0.0);
-    let mut features = extract_features(config, &padded)?;
-    let dim = features.dim;
+    let features = extract_features(config, &padded)?;
+    Ok(posteriors_of_frames(model, features.data, steps))
+}
+
+/// The probabilities `model` gives the first `steps` steps of `frames`: raw feature frames of
+/// the model's feature configuration (not normalised), at least `steps + d` of them, since the
+/// output after frame t is the class of step t − d.
+pub fn posteriors_of_frames(model: &Model, mut frames: Vec<f32>, steps: usize) -> Posteriors {
+    let dim = model.norm_mean().len();
     let inv_std: Vec<f32> = model.norm_std().iter().map(|s| 1.0 / s).collect();
-    for frame in features.data.chunks_exact_mut(dim) {
+    for frame in frames.chunks_exact_mut(dim) {
         for ((x, m), s) in frame.iter_mut().zip(model.norm_mean()).zip(&inv_std) {
             *x = (*x - m) * s;
         }
     }
     let lstm = model.lstm();
     let classes = lstm.classes();
-    let logits = lstm.run(&features.data);
+    let logits = lstm.run(&frames);
     let mut probs = vec![0.0; steps * classes];
-    // The output after feature frame t is the class of step t − d.
     for (row, logits) in probs
         .chunks_exact_mut(classes)
-        .zip(logits.chunks_exact(classes).skip(shift))
+        .zip(logits.chunks_exact(classes).skip(model.shift()))
     {
         softmax(logits, row);
     }
-    Ok(Posteriors {
+    Posteriors {
         classes,
         frames: steps,
         step_ms: model.step_ms(),
         probs,
-    })
+    }
 }
 
 #[cfg(test)]

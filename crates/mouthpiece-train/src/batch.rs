@@ -82,17 +82,26 @@ pub struct Batch {
     pub aux_weights: Option<Tensor>,
 }
 
-/// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`. With
-/// `label_smoothing` ε > 0 each scored row's loss weights put 1 − ε on its target and spread ε
-/// evenly over all classes. With `aux_classes` > 0 the utterances' phones are the auxiliary
-/// targets.
+/// How each scored row's target distribution is made from its reference class.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TargetMix {
+    /// ε: 1 − ε on the reference class, ε spread evenly over all classes.
+    pub label_smoothing: f32,
+    /// α: the row's target is (1 − α) × the above + α × its utterance's soft targets (the
+    /// teachers' probabilities), where it has them.
+    pub distill: f32,
+}
+
+/// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`, each scored
+/// row's loss weights made by `mix`. With `aux_classes` > 0 the utterances' phones are the
+/// auxiliary targets.
 pub fn build_batch(
     data: &Dataset,
     segs: &[Segment],
     members: &[usize],
     shift: usize,
     (classes, aux_classes): (usize, usize),
-    label_smoothing: f32,
+    mix: TargetMix,
 ) -> Result<Batch> {
     assert!(
         shift <= TAIL_FRAMES,
@@ -104,6 +113,7 @@ pub fn build_batch(
     let mut inputs = vec![0.0f32; steps * b * width];
     let mut targets = vec![-1i16; steps * b];
     let mut phones = vec![-1i16; steps * b];
+    let mut soft: Vec<Option<&[f32]>> = vec![None; steps * b];
     for (col, &m) in members.iter().enumerate() {
         let seg = segs[m];
         let u = &data.utterances[seg.utt];
@@ -112,17 +122,22 @@ pub fn build_batch(
             let src = &u.features[(seg.first + i) * f..(seg.first + i + 1) * f];
             inputs[row * width..row * width + f].copy_from_slice(src);
             if i >= shift {
-                targets[row] = i16::from(u.labels[seg.first + i - shift]);
-                if let Some(&p) = u.phones.get(seg.first + i - shift) {
+                let step = seg.first + i - shift;
+                targets[row] = i16::from(u.labels[step]);
+                if let Some(&p) = u.phones.get(step) {
                     phones[row] = i16::from(p);
                 }
+                soft[row] = u.soft.get(step * classes..(step + 1) * classes);
             }
         }
     }
     for row in inputs.chunks_exact_mut(width) {
         row[f] = 1.0;
     }
-    let (weights, scored) = target_weights(&targets, classes, label_smoothing);
+    let (mut weights, scored) = target_weights(&targets, classes, mix.label_smoothing);
+    if mix.distill > 0.0 {
+        mix_in_soft_targets(&mut weights, &soft, mix.distill, scored);
+    }
     let aux_weights = match aux_classes {
         0 => None,
         a => Some(Tensor::from_vec(
@@ -160,6 +175,20 @@ fn target_weights(targets: &[i16], classes: usize, smoothing: f32) -> (Vec<f32>,
     (weights, scored)
 }
 
+/// Blends each row of `weights` that has soft targets: (1 − α) × the row + α × its soft
+/// targets at the row's weight 1/n.
+fn mix_in_soft_targets(weights: &mut [f32], soft: &[Option<&[f32]>], alpha: f32, scored: usize) {
+    let w = alpha / scored.max(1) as f32;
+    let classes = weights.len() / soft.len().max(1);
+    for (row, soft) in weights.chunks_exact_mut(classes).zip(soft) {
+        if let Some(soft) = soft {
+            for (x, p) in row.iter_mut().zip(*soft) {
+                *x = (1.0 - alpha) * *x + w * p;
+            }
+        }
+    }
+}
+
 /// Correctly classified scored rows of `logits` (`[T·B, C]`, row-major values).
 pub fn count_correct(logits: &[f32], classes: usize, targets: &[i16]) -> usize {
     logits
@@ -184,6 +213,7 @@ mod tests {
                 .collect(),
             labels: (0..steps).map(|t| (t % 12) as u8).collect(),
             phones: Vec::new(),
+            soft: Vec::new(),
         };
         Dataset {
             dim: 1,
@@ -207,7 +237,7 @@ mod tests {
     fn targets_are_shifted_by_d_and_padding_is_unscored() {
         let d = data();
         let segs = segments(&d, None);
-        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), 0.0).unwrap();
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), TargetMix::default()).unwrap();
         assert_eq!((batch.steps, batch.size, batch.scored), (7, 2, 8));
         let x = batch.inputs.to_vec3::<f32>().unwrap();
         // Step 6 of utterance 0 reads its feature frame 6 (a tail frame); bias column is 1.
@@ -231,7 +261,7 @@ mod tests {
         let mut d = data();
         d.utterances[0].phones = (0..5).map(|t| 30 + t as u8).collect();
         let segs = segments(&d, None);
-        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 40), 0.0).unwrap();
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 40), TargetMix::default()).unwrap();
         let w = batch.aux_weights.unwrap().to_vec2::<f32>().unwrap();
         // Utterance 0 (column 0) has phones; utterance 1 (column 1) has none: unscored.
         for (row, weights) in w.iter().enumerate() {
@@ -242,7 +272,7 @@ mod tests {
                 assert!((x - want).abs() < 1e-6, "row {row} class {c}: {x}");
             }
         }
-        let plain = build_batch(&d, &segs, &[0, 1], 2, (12, 0), 0.0).unwrap();
+        let plain = build_batch(&d, &segs, &[0, 1], 2, (12, 0), TargetMix::default()).unwrap();
         assert!(plain.aux_weights.is_none());
     }
 
@@ -250,7 +280,11 @@ mod tests {
     fn smoothed_targets_spread_epsilon_over_every_class() {
         let d = data();
         let segs = segments(&d, None);
-        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), 0.24).unwrap();
+        let smoothing = TargetMix {
+            label_smoothing: 0.24,
+            ..TargetMix::default()
+        };
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), smoothing).unwrap();
         let w = batch.loss_weights.to_vec2::<f32>().unwrap();
         let n = batch.scored as f32;
         for (row, &t) in w.iter().zip(&batch.targets) {
@@ -261,6 +295,37 @@ mod tests {
             for (c, &x) in row.iter().enumerate() {
                 let want = if c == t as usize { 0.76 + 0.02 } else { 0.02 };
                 assert!((x * n - want).abs() < 1e-6, "class {c}: {}", x * n);
+            }
+        }
+    }
+
+    #[test]
+    fn soft_targets_take_their_share_of_each_row_that_has_them() {
+        let mut d = data();
+        // Utterance 0's teachers put everything on class 11 at every step; utterance 1 has none.
+        d.utterances[0].soft = (0..5 * 12).map(|k| f32::from(k % 12 == 11)).collect();
+        let segs = segments(&d, None);
+        let mix = TargetMix {
+            distill: 0.25,
+            ..TargetMix::default()
+        };
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), mix).unwrap();
+        let w = batch.loss_weights.to_vec2::<f32>().unwrap();
+        let n = batch.scored as f32;
+        for (row, (weights, &t)) in w.iter().zip(&batch.targets).enumerate() {
+            let has_soft = row % 2 == 0;
+            for (c, &x) in weights.iter().enumerate() {
+                let reference = f32::from(t >= 0 && c == t as usize);
+                let want = match (t >= 0, has_soft) {
+                    (false, _) => 0.0,
+                    (true, false) => reference,
+                    (true, true) => 0.75 * reference + 0.25 * f32::from(c == 11),
+                };
+                assert!(
+                    (x * n - want).abs() < 1e-6,
+                    "row {row} class {c}: {}",
+                    x * n
+                );
             }
         }
     }

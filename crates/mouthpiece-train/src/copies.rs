@@ -184,6 +184,8 @@ fn copy_of(
         features,
         labels: moved(&original.labels),
         phones: moved(&original.phones),
+        // The teachers label each copy as they hear it, after the copies are made.
+        soft: Vec::new(),
     }
 }
 
@@ -220,6 +222,7 @@ mod tests {
             features: vec![0.0; labels.len() + crate::dataset::TAIL_FRAMES],
             labels,
             phones: Vec::new(),
+            soft: Vec::new(),
         }
     }
 

@@ -49,6 +49,9 @@ pub struct Utterance {
     /// The phone class of each step, when a recipe's auxiliary phone loss asked for them and
     /// the item has a `phones` tier; otherwise empty.
     pub phones: Vec<u8>,
+    /// The teachers' viseme probabilities of each step, `steps × 12` values, when the run has
+    /// teachers (`--teacher`, [`crate::teacher`]); otherwise empty.
+    pub soft: Vec<f32>,
 }
 
 impl Utterance {
@@ -309,6 +312,7 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadEr
         features: features.data,
         labels,
         phones,
+        soft: Vec::new(),
     };
     Ok(Loaded {
         utterance,
@@ -470,6 +474,7 @@ mod tests {
             features: vec![1.0, 5.0, 3.0, 5.0, 100.0, 100.0],
             labels: vec![0, 0],
             phones: Vec::new(),
+            soft: Vec::new(),
         };
         let data = Dataset {
             dim: 2,

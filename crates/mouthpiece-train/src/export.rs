@@ -49,6 +49,8 @@ pub struct RunSummary<'a> {
     pub stop: StopReason,
     /// The model fine-tuned from (`--init`), described.
     pub init: Option<String>,
+    /// The teacher models of the soft targets (`--teacher`), described.
+    pub teachers: Vec<String>,
 }
 
 /// The provenance map of a run.
@@ -85,6 +87,9 @@ pub fn provenance(run: &RunSummary<'_>) -> Map<String, Value> {
     );
     if let Some(init) = &run.init {
         p.insert("fine_tuned_from".into(), init.clone().into());
+    }
+    if !run.teachers.is_empty() {
+        p.insert("teachers".into(), run.teachers.clone().into());
     }
     if let Some(note) = labels_note(run.train, run.validation) {
         p.insert("labels".into(), note.into());

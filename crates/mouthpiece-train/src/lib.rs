@@ -7,6 +7,7 @@
 //! ```text
 //! corpus items ─► dataset (engine features + 24 fps track upsampled to 100 Hz, cached)
 //!   ─► copies (perturbed versions of each recording, mouthpiece-perturb; one per epoch)
+//!   ─► teacher (optional soft targets: teacher models' probabilities of every step)
 //!   ─► batch (padded, time-major, targets shifted by d) ─► network (LSTM → dropout → linear)
 //!   ─► trainer (Adam, optional weight average, validation, keep the best, early stopping,
 //!      checkpoints) ─► export
@@ -47,6 +48,7 @@ pub mod pipeline;
 pub mod recipe;
 pub mod recurrence;
 pub use mouthpiece_perturb::rng;
+pub mod teacher;
 pub mod trainer;
 
 pub use dataset::{DataSummary, Dataset, NormStats, Utterance};

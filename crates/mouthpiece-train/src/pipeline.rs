@@ -22,6 +22,7 @@ use crate::export::{export_model, provenance, RunSummary};
 use crate::network::Network;
 use crate::recipe::Recipe;
 use crate::rng::Rng;
+use crate::teacher::Teachers;
 use crate::trainer::{train, EpochRecord, Observer, Schedule, StopReason, TrainState};
 
 /// Share of the training items held out for validation when no validation data is named.
@@ -55,6 +56,9 @@ pub struct TrainJob {
     pub resume: bool,
     /// Fine-tune this model: its feature configuration, normalisation and size are kept.
     pub init: Option<PathBuf>,
+    /// Teacher models whose mean probabilities become a share (the recipe's `distill`) of
+    /// every training target ([`crate::teacher`]).
+    pub teachers: Vec<PathBuf>,
     /// Rule-animator style for phone labels.
     pub style: AnimatorStyle,
     /// What the model learns: the 12 visemes (a model the engine runs) or the phone classes of
@@ -132,7 +136,8 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         |m| m.metadata().features.clone(),
     );
     let started = Instant::now();
-    let data = prepare_data(job, &features, init.as_ref(), observer)?;
+    let teachers = Teachers::load(&job.teachers, &features)?;
+    let data = prepare_data(job, &features, init.as_ref(), &teachers, observer)?;
     let loading_seconds = started.elapsed().as_secs_f64();
     let identity = RunIdentity {
         recipe: recipe.clone(),
@@ -174,7 +179,11 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         best_epoch: best.epoch,
         best_val_accuracy: best.val_accuracy,
         stop,
-        init: job.init.as_ref().map(|p| describe_init(p, init.as_ref())),
+        init: job
+            .init
+            .as_ref()
+            .map(|p| describe_model_file(p, init.as_ref())),
+        teachers: teachers.describe(),
     };
     let mut weights = best.weights.clone();
     let mut provenance = provenance(&summary);
@@ -248,6 +257,16 @@ fn effective_recipe(
             "mouth_class_loss needs viseme outputs (a phone model has no mouth classes)".into(),
         ));
     }
+    if job.teachers.is_empty() != (recipe.distill == 0.0) {
+        return Err(TrainError::Invalid(
+            "distillation needs both a --teacher model and --set distill=W (0 < W <= 1)".into(),
+        ));
+    }
+    if job.outputs == ModelOutputs::Phones && !job.teachers.is_empty() {
+        return Err(TrainError::Invalid(
+            "--teacher: a phone model learns phones, the teachers give visemes".into(),
+        ));
+    }
     if job.outputs == ModelOutputs::Phones && recipe.phone_loss > 0.0 {
         return Err(TrainError::Invalid(
             "phone_loss needs viseme outputs (a phone model's outputs are the phones already)"
@@ -290,15 +309,27 @@ struct Prepared {
     norm: NormStats,
 }
 
-/// Loads the data and normalises it with the training set's statistics (or the `--init`
+/// Loads the data, has the teachers label the training set (as it sounds, before
+/// normalisation) and normalises it with the training set's statistics (or the `--init`
 /// model's, which the network was trained with).
 fn prepare_data(
     job: &TrainJob,
     features: &FeatureConfig,
     init: Option<&Model>,
+    teachers: &Teachers,
     observer: &mut dyn Observer,
 ) -> Result<Prepared> {
     let (mut train, train_summary, mut val, val_summary) = load_data(job, features, observer)?;
+    if teachers.count() > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .build()?
+            .install(|| teachers.label(&mut train));
+        observer.info(&format!(
+            "soft targets: {} teacher model(s) labelled the {} training recordings and copies",
+            teachers.count(),
+            train.utterances.len()
+        ));
+    }
     let norm = match init {
         Some(m) => NormStats {
             mean: m.norm_mean().to_vec(),
@@ -325,7 +356,8 @@ fn load_init(path: &Path) -> Result<Model> {
     })
 }
 
-fn describe_init(path: &Path, model: Option<&Model>) -> String {
+/// A model file named by its file name and its provenance's description.
+pub(crate) fn describe_model_file(path: &Path, model: Option<&Model>) -> String {
     let desc = model
         .and_then(|m| m.metadata().provenance.get("description"))
         .and_then(|v| v.as_str())
@@ -478,6 +510,9 @@ pub fn fingerprint(train_set: &Dataset, val_set: &Dataset) -> String {
             h.update((u.steps() as u64).to_le_bytes());
             h.update(&u.labels);
             h.update(&u.phones);
+            for x in &u.soft {
+                h.update(x.to_le_bytes());
+            }
             for x in &u.features {
                 h.update(x.to_le_bytes());
             }

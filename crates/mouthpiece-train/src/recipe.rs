@@ -62,6 +62,11 @@ pub struct Recipe {
     /// alone); the phones are the corpus's `phones` tiers (0: no auxiliary loss, the paper).
     #[serde(default)]
     pub phone_loss: f32,
+    /// Share of each scored step's training target taken from the teachers' probabilities
+    /// (`mouthpiece train --teacher MODEL`, [`crate::teacher`]); the rest is the reference's
+    /// (0: the reference alone, the paper).
+    #[serde(default)]
+    pub distill: f32,
 }
 
 fn constant_rate() -> f64 {
@@ -96,6 +101,7 @@ impl Recipe {
             bidirectional: false,
             prior_matching: false,
             phone_loss: 0.0,
+            distill: 0.0,
         }
     }
 
@@ -201,6 +207,9 @@ impl Recipe {
             .is_some_and(|d| d.is_nan() || d <= 0.0 || d >= 1.0)
         {
             return fail("weight_average must be in (0, 1)");
+        }
+        if !(0.0..=1.0).contains(&self.distill) {
+            return fail("distill must be in [0, 1]");
         }
         if !(0.0..1.0).contains(&self.label_smoothing) {
             return fail("label_smoothing must be in [0, 1)");

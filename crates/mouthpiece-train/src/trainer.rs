@@ -14,7 +14,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::adam::{clip_global_norm, Adam};
 use crate::average::WeightAverage;
-use crate::batch::{build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment};
+use crate::batch::{
+    build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment, TargetMix,
+};
 use crate::copies::choose_copies;
 use crate::dataset::{Dataset, NormStats};
 use crate::error::{Result, TrainError};
@@ -257,7 +259,10 @@ fn train_epoch(
             members,
             recipe.shift,
             classes,
-            recipe.label_smoothing,
+            TargetMix {
+                label_smoothing: recipe.label_smoothing,
+                distill: recipe.distill,
+            },
         )?;
         let (loss, right) = train_batch(state, &batch, recipe, &mut dropout_rng)?;
         loss_sum += loss * batch.scored as f64;
@@ -364,7 +369,14 @@ pub fn for_each_eval_batch(
     mut visit: impl FnMut(&Batch, &Tensor) -> Result<()>,
 ) -> Result<()> {
     for members in plan_eval(segs, EVAL_BATCH) {
-        let batch = build_batch(data, segs, &members, shift, (net.classes(), 0), 0.0)?;
+        let batch = build_batch(
+            data,
+            segs,
+            &members,
+            shift,
+            (net.classes(), 0),
+            TargetMix::default(),
+        )?;
         let logits = net.forward(&batch.inputs, &batch.lengths, None, false)?;
         visit(&batch, &logits)?;
     }

@@ -74,6 +74,7 @@ fn job(corpus: &Path, output: PathBuf, epochs: usize) -> TrainJob {
         output,
         resume: false,
         init: None,
+        teachers: Vec::new(),
         style: AnimatorStyle::Default,
         outputs: ModelOutputs::Visemes,
         cache: None,
@@ -280,6 +281,51 @@ fn an_auxiliary_phone_loss_trains_phones_and_exports_the_visemes_alone() {
         err.to_string().contains("phone_loss needs viseme outputs"),
         "{err}"
     );
+}
+
+#[test]
+fn a_teacher_takes_its_share_of_the_targets_and_is_named_in_the_provenance() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    let (_, plain) = train(&fx.job("plain", 1));
+    let mut student = fx.job("student", 1);
+    (student.teachers, student.recipe.distill) = (vec![fx.model_path("plain")], 0.5);
+    let (_, bytes) = train(&student);
+    let model = Model::from_bytes(&bytes).unwrap();
+    assert_ne!(
+        model.weights(),
+        Model::from_bytes(&plain).unwrap().weights()
+    );
+    let provenance = &model.metadata().provenance;
+    assert_eq!(provenance["recipe"]["distill"], 0.5);
+    let named = provenance["teachers"][0].as_str().unwrap();
+    assert!(named.starts_with("plain.safetensors ("), "{named}");
+    // Deterministic like any run.
+    assert_eq!(train(&student).1, bytes);
+
+    let refused = |job: &TrainJob, why: &str| {
+        let err = run(job, &mut mouthpiece_train::trainer::Silent).unwrap_err();
+        assert!(err.to_string().contains(why), "{err}");
+    };
+    let mut no_share = student.clone();
+    no_share.recipe.distill = 0.0;
+    refused(&no_share, "needs both a --teacher model and --set distill");
+    let mut no_teacher = student.clone();
+    no_teacher.teachers.clear();
+    refused(
+        &no_teacher,
+        "needs both a --teacher model and --set distill",
+    );
+    let mut other_features = student.clone();
+    other_features.past_only_deltas = true;
+    refused(&other_features, "its features differ from the run's");
+    let mut phones = fx.job("phones", 1);
+    phones.outputs = ModelOutputs::Phones;
+    train(&phones);
+    let mut phone_teacher = student.clone();
+    phone_teacher.teachers = vec![fx.model_path("phones")];
+    refused(&phone_teacher, "a teacher must give the visemes");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! and the gradients are those of the loss.
 
 use mouthpiece_core::NUM_VISEMES;
-use mouthpiece_train::batch::{build_batch, Segment};
+use mouthpiece_train::batch::{build_batch, Segment, TargetMix};
 use mouthpiece_train::checkpoint::{self, RunIdentity};
 use mouthpiece_train::dataset::TAIL_FRAMES;
 use mouthpiece_train::export::export_model;
@@ -44,6 +44,7 @@ fn generated(n: usize, seed: u64) -> Dataset {
                 features,
                 labels,
                 phones: Vec::new(),
+                soft: Vec::new(),
             }
         })
         .collect();
@@ -329,7 +330,15 @@ fn check_gradients(bidirectional: bool, picks: &[(usize, usize)]) {
             len: 7,
         },
     ];
-    let batch = build_batch(&data, &segs, &[0, 1], shift, (NUM_VISEMES, 0), 0.0).unwrap();
+    let batch = build_batch(
+        &data,
+        &segs,
+        &[0, 1],
+        shift,
+        (NUM_VISEMES, 0),
+        TargetMix::default(),
+    )
+    .unwrap();
     let weights = Network::init(F, 3, NUM_VISEMES, bidirectional, &mut Rng::new(4))
         .unwrap()
         .to_weights()

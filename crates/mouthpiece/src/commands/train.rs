@@ -65,6 +65,11 @@ pub struct TrainArgs {
     /// normalisation and size are kept.
     #[arg(long, value_name = "MODEL")]
     init: Option<PathBuf>,
+    /// Knowledge distillation: this viseme model's probabilities (the mean of several, if
+    /// repeated) become a share of every training step's target, with --set distill=W (the
+    /// share, 0 < W <= 1). An offline model makes a good teacher: it hears the future.
+    #[arg(long, value_name = "MODEL")]
+    teacher: Vec<PathBuf>,
     /// Signal augmentation, overriding the recipe's: a comma-separated list of speed, vtlp,
     /// noise, reverb, phone, optionally copies=N (perturbed copies per recording), or none.
     #[arg(long, value_name = "LIST")]
@@ -117,6 +122,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
         output: args.output.clone(),
         resume: args.resume,
         init: args.init.clone(),
+        teachers: args.teacher.clone(),
         style: args.style,
         outputs: args.targets,
         cache: args.cache.clone(),

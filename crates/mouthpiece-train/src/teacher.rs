@@ -1,0 +1,136 @@
+//! Soft targets from teacher models (knowledge distillation, Hinton et al. 2015): every
+//! training utterance — perturbed copies included, each seen as the teacher hears it — gets the
+//! teachers' mean viseme probabilities for each of its steps, which [`crate::batch`] mixes into
+//! the training targets with the recipe's `distill` weight.
+//!
+//! A bidirectional (offline) teacher knows what the live student, 60 ms ahead, must guess; its
+//! probabilities say which confusions are plausible where a one-hot reference says nothing.
+
+use std::path::{Path, PathBuf};
+
+use mouthpiece_core::features::FeatureConfig;
+use mouthpiece_core::posteriors::posteriors_of_frames;
+use mouthpiece_core::{Model, ModelOutputs};
+use rayon::prelude::*;
+
+use crate::dataset::Dataset;
+use crate::error::{Result, TrainError};
+use crate::pipeline::describe_model_file;
+
+/// The loaded teacher models.
+pub struct Teachers {
+    models: Vec<(PathBuf, Model)>,
+}
+
+impl Teachers {
+    /// Reads `paths`: viseme models whose features are `features` (the student's, since the
+    /// teachers read the student's feature frames).
+    pub fn load(paths: &[PathBuf], features: &FeatureConfig) -> Result<Self> {
+        let models = paths
+            .iter()
+            .map(|path| Ok((path.clone(), load_teacher(path, features)?)))
+            .collect::<Result<_>>()?;
+        Ok(Teachers { models })
+    }
+
+    /// Sets `soft` of every utterance of `data` (features not yet normalised) to the teachers'
+    /// mean probabilities, `steps × 12` values.
+    pub fn label(&self, data: &mut Dataset) {
+        data.utterances.par_iter_mut().for_each(|u| {
+            let steps = u.steps();
+            let mut soft = vec![0.0f32; steps * ModelOutputs::Visemes.classes()];
+            for (_, model) in &self.models {
+                // The features hold the silence tail after the audio, so the last d steps come out.
+                let probs = posteriors_of_frames(model, u.features.clone(), steps).probs;
+                soft.iter_mut().zip(probs).for_each(|(s, p)| *s += p);
+            }
+            let share = 1.0 / self.models.len() as f32;
+            soft.iter_mut().for_each(|p| *p *= share);
+            u.soft = soft;
+        });
+    }
+
+    /// How many there are.
+    pub fn count(&self) -> usize {
+        self.models.len()
+    }
+
+    /// The teachers' file names and descriptions, for the provenance.
+    pub fn describe(&self) -> Vec<String> {
+        self.models
+            .iter()
+            .map(|(path, model)| describe_model_file(path, Some(model)))
+            .collect()
+    }
+}
+
+fn load_teacher(path: &Path, features: &FeatureConfig) -> Result<Model> {
+    let bytes = std::fs::read(path).map_err(TrainError::io("read", path))?;
+    let model = Model::from_bytes(&bytes).map_err(|error| TrainError::InitModel {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let refuse = |why: String| {
+        Err(TrainError::Invalid(format!(
+            "--teacher {}: {why}",
+            path.display()
+        )))
+    };
+    if model.outputs() != ModelOutputs::Visemes {
+        return refuse(format!(
+            "its outputs are {}, a teacher must give the visemes",
+            model.metadata().viseme_set
+        ));
+    }
+    if &model.metadata().features != features {
+        return refuse("its features differ from the run's (past-only deltas?)".into());
+    }
+    Ok(model)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::{features_with_tail, Utterance, TAIL_FRAMES};
+    use mouthpiece_core::posteriors::posteriors;
+
+    #[test]
+    fn soft_targets_are_the_mean_of_what_the_teachers_give_the_recording() {
+        let teachers = [Model::seeded(16, 6, 7), Model::seeded(16, 6, 8)];
+        let config = teachers[0].metadata().features.clone();
+        // Half a second of tone bursts.
+        let samples: Vec<f32> = (0..8000)
+            .map(|i| 0.3 * (i as f32 * 0.07).sin() * ((i / 800) % 2) as f32)
+            .collect();
+        let features = features_with_tail(&samples, &config).unwrap();
+        let steps = features.frames - TAIL_FRAMES;
+        let mut data = Dataset {
+            dim: features.dim,
+            utterances: vec![Utterance {
+                name: "tone".into(),
+                speaker: "s".into(),
+                source: 0,
+                features: features.data,
+                labels: vec![0; steps],
+                phones: Vec::new(),
+                soft: Vec::new(),
+            }],
+        };
+        let models = teachers.iter().map(|m| ("t".into(), m.clone())).collect();
+        Teachers { models }.label(&mut data);
+        let soft = &data.utterances[0].soft;
+        assert_eq!(soft.len(), steps * 12);
+        let [a, b] = teachers.map(|m| posteriors(&m, &samples).unwrap());
+        assert_eq!(a.frames, steps);
+        for t in 0..steps {
+            for c in 0..12 {
+                let want = (a.row(t)[c] + b.row(t)[c]) / 2.0;
+                let got = soft[t * 12 + c];
+                assert!(
+                    (got - want).abs() < 1e-6,
+                    "step {t} class {c}: {got} vs {want}"
+                );
+            }
+        }
+    }
+}
