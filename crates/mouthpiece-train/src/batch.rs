@@ -285,16 +285,27 @@ mod tests {
             ..TargetMix::default()
         };
         let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), smoothing).unwrap();
+        assert_scaled_weights(&batch, |_, t, c| match t {
+            None => 0.0,
+            Some(t) if c == t => 0.76 + 0.02,
+            Some(_) => 0.02,
+        });
+    }
+
+    /// Checks every loss weight of `batch`, times the number of scored rows, against
+    /// `want(row, target, class)` (target `None` where the row is unscored).
+    fn assert_scaled_weights(batch: &Batch, want: impl Fn(usize, Option<usize>, usize) -> f32) {
         let w = batch.loss_weights.to_vec2::<f32>().unwrap();
         let n = batch.scored as f32;
-        for (row, &t) in w.iter().zip(&batch.targets) {
-            if t < 0 {
-                assert!(row.iter().all(|&x| x == 0.0));
-                continue;
-            }
-            for (c, &x) in row.iter().enumerate() {
-                let want = if c == t as usize { 0.76 + 0.02 } else { 0.02 };
-                assert!((x * n - want).abs() < 1e-6, "class {c}: {}", x * n);
+        for (row, (weights, &t)) in w.iter().zip(&batch.targets).enumerate() {
+            let target = usize::try_from(t).ok();
+            for (c, &x) in weights.iter().enumerate() {
+                let want = want(row, target, c);
+                assert!(
+                    (x * n - want).abs() < 1e-6,
+                    "row {row} class {c}: {}",
+                    x * n
+                );
             }
         }
     }
@@ -310,24 +321,12 @@ mod tests {
             ..TargetMix::default()
         };
         let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), mix).unwrap();
-        let w = batch.loss_weights.to_vec2::<f32>().unwrap();
-        let n = batch.scored as f32;
-        for (row, (weights, &t)) in w.iter().zip(&batch.targets).enumerate() {
-            let has_soft = row % 2 == 0;
-            for (c, &x) in weights.iter().enumerate() {
-                let reference = f32::from(t >= 0 && c == t as usize);
-                let want = match (t >= 0, has_soft) {
-                    (false, _) => 0.0,
-                    (true, false) => reference,
-                    (true, true) => 0.75 * reference + 0.25 * f32::from(c == 11),
-                };
-                assert!(
-                    (x * n - want).abs() < 1e-6,
-                    "row {row} class {c}: {}",
-                    x * n
-                );
-            }
-        }
+        // Column 0 (utterance 0) has soft targets, column 1 none.
+        assert_scaled_weights(&batch, |row, t, c| match (t, row % 2 == 0) {
+            (None, _) => 0.0,
+            (Some(t), false) => f32::from(c == t),
+            (Some(t), true) => 0.75 * f32::from(c == t) + 0.25 * f32::from(c == 11),
+        });
     }
 
     #[test]
