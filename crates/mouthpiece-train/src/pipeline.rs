@@ -257,10 +257,12 @@ fn effective_recipe(
             "mouth_class_loss needs viseme outputs (a phone model has no mouth classes)".into(),
         ));
     }
-    if job.teachers.is_empty() != (recipe.distill == 0.0) {
-        return Err(TrainError::Invalid(
-            "distillation needs both a --teacher model and --set distill=W (0 < W <= 1)".into(),
-        ));
+    if !job.teachers.is_empty() && recipe.distill == 0.0 {
+        return Err(TrainError::Invalid(format!(
+            "--teacher: recipe {:?} takes no share of the targets from teachers (distill 0); \
+             give one with --set distill=W (0 < W <= 1)",
+            recipe.name
+        )));
     }
     if job.outputs == ModelOutputs::Phones && !job.teachers.is_empty() {
         return Err(TrainError::Invalid(

@@ -63,8 +63,8 @@ pub struct Recipe {
     #[serde(default)]
     pub phone_loss: f32,
     /// Share of each scored step's training target taken from the teachers' probabilities
-    /// (`mouthpiece train --teacher MODEL`, [`crate::teacher`]); the rest is the reference's
-    /// (0: the reference alone, the paper).
+    /// when the run has teachers (`mouthpiece train --teacher MODEL`, [`crate::teacher`]); the
+    /// rest is the reference's. Unused without a teacher (0: none with one either, the paper).
     #[serde(default)]
     pub distill: f32,
 }

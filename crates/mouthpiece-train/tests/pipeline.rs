@@ -310,12 +310,13 @@ fn a_teacher_takes_its_share_of_the_targets_and_is_named_in_the_provenance() {
     };
     let mut no_share = student.clone();
     no_share.recipe.distill = 0.0;
-    refused(&no_share, "needs both a --teacher model and --set distill");
-    let mut no_teacher = student.clone();
-    no_teacher.teachers.clear();
-    refused(
-        &no_teacher,
-        "needs both a --teacher model and --set distill",
+    refused(&no_share, "takes no share of the targets from teachers");
+    // Without a teacher the share is unused: the plain model's weights.
+    let mut no_teacher = fx.job("no-teacher", 1);
+    no_teacher.recipe.distill = 0.5;
+    assert_eq!(
+        Model::from_bytes(&train(&no_teacher).1).unwrap().weights(),
+        Model::from_bytes(&plain).unwrap().weights()
     );
     let mut other_features = student.clone();
     other_features.past_only_deltas = true;
