@@ -288,35 +288,43 @@ impl Alignment {
     /// alignment is credible, `audio_only[k]` in frames whose centre falls back; as many frames
     /// as `audio_only`, and still no viseme lasting a single frame.
     pub fn visemes(&self, audio_only: &[Viseme], fps: u32) -> Vec<Viseme> {
-        let given = || Ok::<_, Infallible>(audio_only.to_vec());
+        let given = |_: &[bool]| Ok::<_, Infallible>(audio_only.to_vec());
         match self.visemes_with(audio_only.len(), fps, given) {
             Ok(frames) => frames,
             Err(never) => match never {},
         }
     }
 
-    /// [`Alignment::visemes`] of `frame_count` frames, asking `audio_only` for the audio-only
-    /// track only if some frame falls back: where the script fits everywhere, the audio-only
-    /// model need not run at all.
-    pub fn visemes_with<E>(
-        &self,
-        frame_count: usize,
-        fps: u32,
-        audio_only: impl FnOnce() -> Result<Vec<Viseme>, E>,
-    ) -> Result<Vec<Viseme>, E> {
-        let falls_back: Vec<bool> = (0..frame_count)
+    /// Which of `frame_count` frames at `fps` fall back to the audio-only visemes: those whose
+    /// centre is in a [`Alignment::fallback`] range.
+    pub fn falls_back(&self, frame_count: usize, fps: u32) -> Vec<bool> {
+        (0..frame_count)
             .map(|k| {
                 let centre = (k as f64 + 0.5) / fps as f64;
                 self.fallback
                     .iter()
                     .any(|r| r.start <= centre && centre < r.end)
             })
-            .collect();
+            .collect()
+    }
+
+    /// [`Alignment::visemes`] of `frame_count` frames, asking `audio_only` for the audio-only
+    /// visemes only if some frame falls back. It is given [`Alignment::falls_back`]'s mask and
+    /// returns `frame_count` frames of which only those the mask marks are read, so a caller
+    /// may run its model over those stretches alone; where the script fits everywhere it is
+    /// not asked at all. Where everything falls back its frames are the track as they are.
+    pub fn visemes_with<E>(
+        &self,
+        frame_count: usize,
+        fps: u32,
+        audio_only: impl FnOnce(&[bool]) -> Result<Vec<Viseme>, E>,
+    ) -> Result<Vec<Viseme>, E> {
+        let falls_back = self.falls_back(frame_count, fps);
         if self.phones.is_empty() || falls_back.iter().all(|&f| f) {
-            return audio_only();
+            return audio_only(&vec![true; frame_count]);
         }
         let audio_only = match falls_back.contains(&true) {
-            true => audio_only()?,
+            true => audio_only(&falls_back)?,
             false => Vec::new(),
         };
         // The aligner's labels are all phone classes, so the animator knows them.

@@ -238,7 +238,8 @@ fn the_audio_only_track_is_asked_for_only_where_something_falls_back() {
     let truth = truth("austen-0880");
     let asked = std::cell::Cell::new(0);
     let track = |a: &Alignment, frames: usize| {
-        a.visemes_with(frames, 24, || {
+        a.visemes_with(frames, 24, |mask: &[bool]| {
+            assert_eq!(mask.len(), frames);
             asked.set(asked.get() + 1);
             Ok::<_, String>(vec![Viseme::F; frames])
         })
@@ -260,7 +261,7 @@ fn the_audio_only_track_is_asked_for_only_where_something_falls_back() {
     assert_eq!(asked.get(), 1);
     assert_eq!(mixed, partial.visemes(&vec![Viseme::F; frames], 24));
     // Its failure is the caller's error.
-    let failed = partial.visemes_with(frames, 24, || Err("the model failed".to_string()));
+    let failed = partial.visemes_with(frames, 24, |_| Err("the model failed".to_string()));
     assert_eq!(failed, Err("the model failed".to_string()));
 }
 

@@ -9,15 +9,23 @@
 //!   [`CueTrack`](mouthpiece_io::CueTrack) in a chosen mouth chart; or decoded whole
 //!   ([`decode_stream`] → [`Decoded`]) for work that reads all of it first, as transcript mode
 //!   does, then lip-synced with [`sync_frames`] and [`Decoded::track`].
+//! - [`transcript`]: transcript mode, a decoded clip and its script ([`sync_transcript`]): the
+//!   script's phones where the audio fits them, the audio-only model over the stretches that
+//!   fall back.
 //!
 //! Nothing here prints: warnings come back as data ([`Synced::audio`]'s `warnings`), errors as
 //! [`SyncError`], each naming the file.
 
 pub mod model;
 pub mod pipeline;
+pub mod transcript;
 
 pub use model::{builtin_model, load_file_model, load_model, load_phone_model, ModelSourceError};
 pub use pipeline::{
     decode_stream, first_bad_sample, frame_cue_starts, sync_buffer, sync_file, sync_frames,
     sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
+};
+pub use transcript::{
+    read_script, script_from_utf8, sync_transcript, sync_transcript_with, warnings, Dialog,
+    Transcribed, FALLBACK_MARGIN_S,
 };

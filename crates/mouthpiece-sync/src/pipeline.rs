@@ -50,6 +50,36 @@ pub enum SyncError {
         /// What the decoder found, without what it did about it.
         reasons: String,
     },
+    /// Transcript mode's script file could not be read.
+    #[error("cannot read the script {}: {detail}", path.display())]
+    ScriptRead {
+        /// The script file.
+        path: std::path::PathBuf,
+        /// What reading it said.
+        detail: std::io::Error,
+    },
+    /// Transcript mode's script is not UTF-8 text.
+    #[error("{name}: the script is not UTF-8 text (byte {byte} is not); save it as UTF-8")]
+    ScriptNotUtf8 {
+        /// The script file, or what the caller calls the script.
+        name: String,
+        /// The offset of the first byte that is not UTF-8.
+        byte: usize,
+    },
+    /// The phone model cannot run on this audio or gives no phone posteriors.
+    #[error("{audio}: transcript mode failed: the phone model cannot be used: {detail}")]
+    PhoneModel {
+        /// The audio's name.
+        audio: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// Transcript mode at a frame rate that is not a whole number of frames per second.
+    #[error(
+        "transcript mode animates whole frame rates only, not {0} fps: use {whole} fps",
+        whole = .0.as_f64().round()
+    )]
+    TranscriptFps(Fps),
 }
 
 /// A lip-synced clip.

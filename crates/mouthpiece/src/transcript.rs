@@ -1,49 +1,11 @@
-//! Transcript mode for `sync --dialog` and `rhubarb --dialogFile`: the script read, the phone
-//! model run, the alignment made and blended with the audio-only visemes.
+//! What `sync --dialog` writes beside the cues of transcript mode (which itself is
+//! `mouthpiece_sync::sync_transcript`): the aligned phones as a TextGrid, and the note for a
+//! batch input without a script.
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
-use mouthpiece_align::{align, AlignConfig, Alignment, PhonePosteriors, Script};
-use mouthpiece_core::posteriors::posteriors;
-use mouthpiece_core::Model;
+use mouthpiece_align::Alignment;
 use mouthpiece_io::labels::{Interval, TextGrid, Tier, TierKind};
-
-/// Reads a script file: UTF-8 text (a byte-order mark is allowed).
-pub fn read_script(path: &Path) -> Result<Script> {
-    let bytes = std::fs::read(path)
-        .with_context(|| format!("cannot read the script {}", path.display()))?;
-    let text = match std::str::from_utf8(&bytes) {
-        Ok(text) => text,
-        Err(e) => bail!(
-            "{}: the script is not UTF-8 text (byte {} is not); save it as UTF-8",
-            path.display(),
-            e.valid_up_to()
-        ),
-    };
-    Ok(Script::parse(text.strip_prefix('\u{feff}').unwrap_or(text)))
-}
-
-/// Aligns `script` to 16 kHz `samples` through `phone_model`.
-pub fn align_samples(phone_model: &Model, script: &Script, samples: &[f32]) -> Result<Alignment> {
-    let p = posteriors(phone_model, samples)?;
-    let posteriors = PhonePosteriors::new(p.classes, p.step_ms, &p.probs)
-        .context("the phone model cannot be used for transcript mode")?;
-    Ok(align(script, &posteriors, &AlignConfig::default()))
-}
-
-/// Each note as a warning naming its file: the script's about the script, the alignment's
-/// about the audio.
-pub fn warnings(alignment: &Alignment, script: &Path, audio: &str) -> Vec<String> {
-    alignment
-        .notes
-        .iter()
-        .map(|note| match note.concerns_script() {
-            true => format!("{}: {note}", script.display()),
-            false => format!("{audio}: {note}"),
-        })
-        .collect()
-}
 
 /// The aligned words and phones as a TextGrid (tiers `words` and `phones`, pauses as empty
 /// words and `sil` phones) over `duration_s` of audio.

@@ -639,3 +639,60 @@ fn the_log_file_gets_the_entries_of_its_level() {
         "{text}"
     );
 }
+
+#[test]
+fn the_dialog_file_gives_syncs_transcript_cues_with_rising_progress() {
+    let tmp = tempfile::tempdir().unwrap();
+    // austen-0870 has stretches that fall back (the audio-only model runs around them),
+    // austen-0880 fits its script everywhere (it does not run at all).
+    for id in ["austen-0870", "austen-0880"] {
+        let input = common::fixtures().join(format!("librivox/{id}.flac"));
+        let script = common::fixtures().join(format!("librivox/{id}.txt"));
+        let args = [
+            "-f",
+            "tsv",
+            "--machineReadable",
+            "-d",
+            arg(&script),
+            arg(&input),
+        ];
+        let r = Command::new(env!("CARGO_BIN_EXE_rhubarb"))
+            .args(args)
+            .current_dir(tmp.path())
+            .env_remove("MOUTHPIECE_MODEL")
+            .env_remove("MOUTHPIECE_PHONE_MODEL")
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{id}: {}", stderr(&r));
+        let entries = json_lines(&stderr(&r));
+        if entries.iter().any(|e| {
+            e["log"]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("no phone model is built into"))
+        }) {
+            eprintln!("skipped: this binary has no built-in phone model");
+            return;
+        }
+        let progress: Vec<f64> = entries
+            .iter()
+            .filter(|e| e["type"] == "progress")
+            .map(|e| e["value"].as_f64().unwrap())
+            .collect();
+        assert!(progress.len() >= 5, "{id}: {progress:?}");
+        assert!(
+            progress.windows(2).all(|p| p[0] < p[1]),
+            "{id}: {progress:?}"
+        );
+        assert_eq!(progress.last(), Some(&1.0), "{id}");
+        let s = mouthpiece(&[
+            "sync",
+            arg(&input),
+            "--dialog",
+            arg(&script),
+            "--set",
+            "rhubarb",
+        ]);
+        assert!(s.status.success(), "{id}: {}", stderr(&s));
+        assert_eq!(text(&r.stdout), text(&s.stdout), "{id}");
+    }
+}

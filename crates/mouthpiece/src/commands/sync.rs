@@ -12,9 +12,10 @@ use clap::Args;
 use mouthpiece_core::{check_runnable, EngineConfig, Fps, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{stream_audio, stream_reader, AudioError, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
-use mouthpiece_io::cues::{write_cues, CueFormat, WriteOptions};
+use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 use mouthpiece_sync::{
-    decode_stream, sync_frames, sync_stream, Decoded, SyncError, SyncOptions, Synced,
+    decode_stream, read_script, sync_stream, sync_transcript, warnings, Decoded, Dialog, SyncError,
+    SyncOptions, Synced,
 };
 use rayon::prelude::*;
 
@@ -22,7 +23,7 @@ use crate::exit::usage;
 use crate::fps::parse_fps;
 use crate::model_source::{load_file_model, load_phone_model};
 use crate::progress::progress_bar;
-use mouthpiece::transcript::{self, read_script};
+use mouthpiece::transcript;
 use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
 
 #[derive(Args)]
@@ -451,9 +452,10 @@ fn sync_one(
             let decoded = complete(decode_stream(options, sound_file, decode))?;
             print_warnings(args, &decoded.audio.warnings);
             let scripts = (script.as_path(), job.phones.as_ref());
-            let frames = transcribe(args, (model, phone_model), scripts, source, &decoded)?;
+            let models = (model, phone_model);
+            let track = transcribe(args, models, scripts, source, &decoded, options)?;
             Synced {
-                track: decoded.track(options, &frames),
+                track,
                 audio: decoded.audio,
             }
         }
@@ -644,34 +646,34 @@ fn print_warnings(args: &SyncArgs, warnings: &[String]) {
     }
 }
 
-/// Transcript mode for one decoded file: aligns its script, prints the notes as warnings,
-/// writes the phones if asked, and returns the frames: the script's where credible, the
-/// audio-only model's elsewhere (run only if there is such a place).
+/// Transcript mode for one decoded file ([`sync_transcript`]): prints the notes as warnings,
+/// writes the phones if asked, and returns the track.
 fn transcribe(
     args: &SyncArgs,
     (model, phone_model): (&Model, &Model),
     (script_path, phones): (&Path, Option<&(PathBuf, PhoneFormat)>),
     source: &Source,
     decoded: &Decoded,
-) -> Result<Vec<Viseme>> {
-    let (audio_name, samples) = (&source_name(source), &decoded.samples);
+    options: &SyncOptions,
+) -> Result<CueTrack> {
     let script = read_script(script_path)?;
-    let alignment = transcript::align_samples(phone_model, &script, samples)
-        .with_context(|| format!("{audio_name}: transcript mode failed"))?;
+    let dialog = Dialog {
+        script: &script,
+        phone_model,
+    };
+    let transcribed = sync_transcript(model, dialog, decoded, options)?;
+    let alignment = &transcribed.alignment;
     if !args.quiet {
-        for warning in transcript::warnings(&alignment, script_path, audio_name) {
+        let script_name = script_path.display().to_string();
+        for warning in warnings(alignment, &script_name, &source_name(source)) {
             eprintln!("warning: {warning}");
         }
     }
     if let Some((path, format)) = phones {
         let mut bytes = Vec::new();
-        let grid = transcript::phone_grid(&alignment, decoded.audio.duration_s);
+        let grid = transcript::phone_grid(alignment, decoded.audio.duration_s);
         write_phone_table(&grid, *format, &mut bytes)?;
         std::fs::write(path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
     }
-    // check_flags refuses transcript mode at NTSC rates.
-    let fps = args.fps.as_whole().expect("a whole frame rate");
-    alignment.visemes_with(decoded.frame_count(args.fps), fps, || {
-        Ok(sync_frames(model, args.fps, samples)?)
-    })
+    Ok(transcribed.track)
 }

@@ -3,14 +3,14 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use mouthpiece_align::Script;
 use mouthpiece_core::fps::supported_fps_list;
 use mouthpiece_core::{
     check_runnable, sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme,
     VisemeEvent,
 };
-use mouthpiece_io::audio::stream_audio;
+use mouthpiece_io::audio::{stream_audio, AudioInfo};
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
+use mouthpiece_sync::{sync_transcript_with, warnings, Decoded, Dialog, SyncError, SyncOptions};
 
 use super::cli::{Settings, Target};
 use super::log::Logger;
@@ -79,8 +79,52 @@ fn animate_frames(
     Ok(frames)
 }
 
-/// The phone model and the script of transcript mode (`--dialogFile`).
-pub type Dialog<'a> = (&'a Model, &'a Script);
+/// Transcript mode's frames ([`sync_transcript_with`]): the audio-only model runs only over
+/// the stretches that fall back, and progress rises with the alignment and with each of them.
+fn transcript_frames(
+    settings: &Settings,
+    model: &Model,
+    config: EngineConfig,
+    dialog: Dialog<'_>,
+    (samples, audio): (Vec<f32>, &AudioInfo),
+    log: &mut Logger,
+    pace: Option<Instant>,
+) -> Result<Vec<Viseme>, String> {
+    let input = settings.input.display().to_string();
+    let decoded = Decoded {
+        audio: audio.clone(),
+        samples,
+        sound_file: input.clone(),
+    };
+    let options = SyncOptions {
+        fps: config.fps,
+        ..SyncOptions::default()
+    };
+    let mut reported = 0;
+    // Each whole percent below 100 once, in order (100 is reported when the file is written).
+    let progress = |share: f64| {
+        let percent = ((share * 99.0) as u32).min(99);
+        for p in reported + 1..=percent {
+            report(log, p, pace);
+        }
+        reported = reported.max(percent);
+    };
+    let audio_only = |range: std::ops::Range<usize>| -> Result<Vec<Viseme>, SyncError> {
+        let events = sync_samples(model, config, &decoded.samples[range])?;
+        Ok(events.iter().map(|e| e.viseme).collect())
+    };
+    let transcribed = sync_transcript_with(dialog, &decoded, &options, progress, audio_only)
+        .map_err(|e| e.to_string())?;
+    let dialog_file = settings.dialog_file.as_deref().unwrap_or(Path::new(""));
+    for warning in warnings(
+        &transcribed.alignment,
+        &dialog_file.display().to_string(),
+        &input,
+    ) {
+        log.warn(warning);
+    }
+    Ok(transcribed.frames)
+}
 
 /// Lip-syncs `settings.input` and returns the cue file's bytes. `Err` is the reason, in a
 /// sentence that names the file.
@@ -110,7 +154,6 @@ pub fn animate(
     let config = engine_config(settings, target.dat_fps, model, log)?;
     let shapes = target.shapes;
     let fps = config.fps;
-    let mut frames = animate_frames(model, config, &samples, log, pace)?;
     let dialog = match (dialog, fps.as_whole()) {
         (Some(_), None) => {
             log.warn(format!(
@@ -119,23 +162,20 @@ pub fn animate(
             ));
             None
         }
-        (dialog, whole) => dialog.zip(whole),
+        (dialog, _) => dialog,
     };
-    if let Some(((phone_model, script), whole)) = dialog {
-        let alignment =
-            crate::transcript::align_samples(phone_model, script, &samples).map_err(|e| {
-                format!(
-                    "{}: transcript mode failed: {e:#}",
-                    settings.input.display()
-                )
-            })?;
-        let dialog_file = settings.dialog_file.as_deref().unwrap_or(Path::new(""));
-        let input = settings.input.display().to_string();
-        for warning in crate::transcript::warnings(&alignment, dialog_file, &input) {
-            log.warn(warning);
-        }
-        frames = alignment.visemes(&frames, whole);
-    }
+    let frames = match dialog {
+        Some(dialog) => transcript_frames(
+            settings,
+            model,
+            config,
+            dialog,
+            (samples, &audio),
+            log,
+            pace,
+        )?,
+        None => animate_frames(model, config, &samples, log, pace)?,
+    };
     report(log, 100, pace);
     let starts = if audio.silent {
         vec![(0.0, shapes.rest())]

@@ -22,7 +22,7 @@ use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
 use crate::model_source::{load_file_model, load_phone_model};
-use crate::transcript::read_script;
+use mouthpiece_sync::{read_script, Dialog};
 
 /// The Rhubarb release whose command line this answers.
 pub const RHUBARB_VERSION: &str = "1.14.0";
@@ -146,7 +146,13 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
         },
         None => None,
     };
-    let dialog = phone_model.as_ref().zip(script.as_ref());
+    let dialog = phone_model
+        .as_ref()
+        .zip(script.as_ref())
+        .map(|(phone_model, script)| Dialog {
+            script,
+            phone_model,
+        });
     log.info("Starting animation.");
     let bytes = animate::animate(settings, target, &model, dialog, log).map_err(&processing)?;
     log.info("Done animating.");
