@@ -2,8 +2,9 @@
 # Tests Mouthpiece's embeddings (run by tools/test.sh):
 # - the C library: installs it with tools/install-c.sh into a scratch prefix, compiles the C
 #   example (crates/mouthpiece-capi/examples/sync.c) with cc through pkg-config, shared and
-#   static, checks that its cues equal `mouthpiece sync --live-model`'s for the bundled clip, and runs it
-#   under valgrind (create -> push -> finish -> destroy, decoding and writing included);
+#   static, checks that its cues equal `mouthpiece sync --live-model`'s for the bundled clip
+#   (and `--dialog`'s with its script: transcript mode), and runs it under valgrind (create ->
+#   push -> finish -> destroy, decoding and writing included);
 # - the Python package: a virtualenv (target/bindings-venv) with the pinned maturin, pytest and
 #   NumPy of bindings/python/requirements-test.txt, the wheel built with maturin into the
 #   workspace's target/, installed, and its pytest suite.
@@ -15,6 +16,7 @@ root=$PWD
 target=${CARGO_TARGET_DIR:-$root/target}
 export CARGO_TARGET_DIR=$target
 clip=fixtures/librivox/austen-0870.flac
+script=fixtures/librivox/austen-0870.txt
 
 skip() {
   if [ -n "${MOUTHPIECE_CI:-}" ]; then
@@ -49,6 +51,7 @@ trap 'rm -rf "$work"' EXIT
 cargo build --release -p mouthpiece -p mouthpiece-capi >&2
 # The bindings' built-in model is the live one (they stream): compare with sync's live model.
 "$target/release/mouthpiece" sync --live-model -q "$clip" >"$work/cli.tsv"
+"$target/release/mouthpiece" sync --live-model -q --dialog "$script" "$clip" >"$work/cli-dialog.tsv"
 tools/install-c.sh "$work/prefix"
 export PKG_CONFIG_PATH="$work/prefix/lib/pkgconfig${PKG_CONFIG_PATH:+:$PKG_CONFIG_PATH}"
 example=crates/mouthpiece-capi/examples/sync.c
@@ -68,6 +71,18 @@ same_cues() { # PROGRAM [ARGS...]: its stdout equals `mouthpiece sync --live-mod
 check "C example, streamed in 10 ms blocks, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" "$clip"
 check "C example, mp_sync_file, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" --offline "$clip"
 check "C example linked statically" same_cues "$work/sync-static" "$clip"
+same_dialog_cues() { # the C example's transcript mode prints `mouthpiece sync --dialog`'s cues
+  "$work/sync" --dialog "$script" "$clip" >"$work/out.tsv" 2>"$work/err.log" || { cat "$work/err.log" >&2; return 1; }
+  ! cmp -s "$work/cli.tsv" "$work/cli-dialog.tsv" && diff "$work/cli-dialog.tsv" "$work/out.tsv" >&2 &&
+    grep -q "does not fit the script" "$work/err.log"
+}
+check "C example, mp_sync_file_dialog, prints mouthpiece sync --live-model --dialog's cues and warnings" same_dialog_cues
+refuses_a_script_not_utf8() {
+  printf 'caf\351\n' >"$work/latin1.txt"
+  ! "$work/sync" --dialog "$work/latin1.txt" "$clip" >/dev/null 2>"$work/err.log" &&
+    grep -q "dialog: the script is not UTF-8 text" "$work/err.log"
+}
+check "C example reports a script that is not UTF-8" refuses_a_script_not_utf8
 header_is_cxx() { # the header compiles as C++ (extern "C"), for C++ hosts
   # shellcheck disable=SC2046
   printf '#include <mouthpiece.h>\nint main() { return mp_version() == nullptr; }\n' |

@@ -26,7 +26,7 @@ class MouthpieceError(Exception):
     """A file, model or argument Mouthpiece cannot use; the message says which and why."""
 
 class MouthpieceWarning(UserWarning):
-    """Audio that lip-syncs but may not be what was meant (near-silence, clipping, a DC offset)."""
+    """Audio that lip-syncs but may not be what was meant (near-silence, clipping, a DC offset), and what transcript mode could not use of a script (guessed words, stretches that did not fit)."""
 
 class Model:
     """A model the engine runs."""
@@ -104,8 +104,14 @@ def sync(
     viseme_set: VisemeSetName = "ch12",
     model: Optional[Model] = None,
     allow_incomplete: bool = False,
+    dialog: Optional[Union[str, bytes]] = None,
 ) -> list[Cue]:
-    """Lip-syncs an audio file, or an array of samples at `sample_rate`; returns its cues as `mouthpiece sync` writes them."""
+    """Lip-syncs an audio file, or an array of samples at `sample_rate`; returns its cues as `mouthpiece sync` writes them.
+
+    `dialog` is the text of the clip's script (str, or UTF-8 bytes): transcript mode, as
+    `mouthpiece sync --dialog` runs it with the built-in phone model. Its warnings (guessed
+    words, stretches that did not fit the script) are MouthpieceWarnings.
+    """
 
 def load_audio(path: Union[str, os.PathLike[str]], allow_incomplete: bool = False) -> Tuple[npt.NDArray[np.float32], int]:
     """Decodes an audio file as `sync` does: (mono float32 samples at 16 kHz, 16000)."""

@@ -13,11 +13,15 @@ use std::path::PathBuf;
 
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyUserWarning, PyValueError};
+use pyo3::exceptions::{PyException, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyString};
 
+use mouthpiece_align::Script;
 use mouthpiece_core::{Fps, Model, Viseme, VisemeSet};
-use mouthpiece_sync::{SyncOptions, Synced};
+use mouthpiece_sync::{
+    script_from_utf8, sync_transcript, warnings, Decoded, Dialog, SyncError, SyncOptions, Synced,
+};
 
 create_exception!(
     mouthpiece,
@@ -29,7 +33,9 @@ create_exception!(
     mouthpiece,
     MouthpieceWarning,
     PyUserWarning,
-    "Audio that lip-syncs but may not be what was meant (near-silence, clipping, a DC offset)."
+    "Audio that lip-syncs but may not be what was meant (near-silence, clipping, a DC offset), \
+     and what transcript mode could not use of a script (guessed words, stretches that did not \
+     fit)."
 );
 
 /// Turns a library error into a `MouthpieceError` with its message.
@@ -118,8 +124,14 @@ pub(crate) fn viseme_set(name: &str) -> PyResult<VisemeSet> {
 /// or a numpy array of samples at `sample_rate` Hz: 1-D mono, or 2-D (frames, channels), which
 /// is averaged to mono as files are. Warnings (near-silence, clipping) are issued as
 /// `MouthpieceWarning`s; a truncated file is refused unless `allow_incomplete`.
+///
+/// `dialog` is the text of the clip's script (a `str`, or UTF-8 `bytes`): transcript mode, as
+/// `mouthpiece sync --dialog` runs it with the built-in phone model. The mouths follow the
+/// script's phones where the audio fits them and come from `model` elsewhere; the script's
+/// warnings (guessed words, stretches that did not fit) are `MouthpieceWarning`s too.
 #[pyfunction]
-#[pyo3(signature = (path_or_array, sample_rate=None, fps=None, viseme_set="ch12", model=None, allow_incomplete=false))]
+#[pyo3(signature = (path_or_array, sample_rate=None, fps=None, viseme_set="ch12", model=None, allow_incomplete=false, dialog=None))]
+#[allow(clippy::too_many_arguments)] // Python's keyword arguments
 fn sync(
     py: Python<'_>,
     path_or_array: &Bound<'_, PyAny>,
@@ -128,53 +140,136 @@ fn sync(
     viseme_set: &str,
     model: Option<&Bound<'_, PyModel>>,
     allow_incomplete: bool,
+    dialog: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Vec<cues::PyCue>> {
     let options = SyncOptions {
         fps: fps.map(frame_rate).transpose()?.unwrap_or(Fps::from(24)),
         set: self::viseme_set(viseme_set)?,
         allow_incomplete,
     };
-    let synced = with_model(model, |model| {
+    let script = dialog.map(script_text).transpose()?;
+    let audio = Audio::from_arg(path_or_array, sample_rate)?;
+    let track = with_model(model, |model| match &script {
+        None => {
+            let synced = py.detach(|| audio.sync(model, &options)).map_err(error)?;
+            warn_all(py, &synced.audio.warnings)?;
+            Ok(synced.track)
+        }
+        Some(script) => {
+            let phone_model = py
+                .detach(|| mouthpiece_sync::load_phone_model(None))
+                .map_err(error)?;
+            let dialog = Dialog {
+                script,
+                phone_model: &phone_model,
+            };
+            let (decoded, transcribed) = py
+                .detach(|| {
+                    let decoded = audio.decode(&options)?;
+                    let transcribed = sync_transcript(model, dialog, &decoded, &options)?;
+                    Ok::<_, SyncError>((decoded, transcribed))
+                })
+                .map_err(error)?;
+            warn_all(py, &decoded.audio.warnings)?;
+            let name = &decoded.sound_file;
+            warn_all(py, &warnings(&transcribed.alignment, "dialog", name))?;
+            Ok(transcribed.track)
+        }
+    })?;
+    Ok(cues::from_track(&track))
+}
+
+/// The script `dialog` gives: a `str`, or `bytes` that must be UTF-8.
+fn script_text(dialog: &Bound<'_, PyAny>) -> PyResult<Script> {
+    if let Ok(bytes) = dialog.cast::<PyBytes>() {
+        return script_from_utf8(bytes.as_bytes(), "dialog").map_err(error);
+    }
+    if dialog.is_instance_of::<PyString>() {
+        // A str that cannot be UTF-8 (a lone surrogate) fails here.
+        let text: String = dialog
+            .extract()
+            .map_err(|e| error(format!("dialog: the script is not UTF-8 text: {e}")))?;
+        return script_from_utf8(text.as_bytes(), "dialog").map_err(error);
+    }
+    Err(PyTypeError::new_err(
+        "dialog is the text of the script: a str (or UTF-8 bytes)",
+    ))
+}
+
+/// The audio `sync` is given: a file, or samples (interleaved frames of `channels`) at `rate`.
+enum Audio {
+    File(PathBuf),
+    Samples {
+        samples: Vec<f32>,
+        rate: u32,
+        channels: usize,
+    },
+}
+
+/// What arrays are called in messages and cue files.
+const ARRAY_NAME: &str = "array";
+
+impl Audio {
+    fn from_arg(path_or_array: &Bound<'_, PyAny>, sample_rate: Option<u32>) -> PyResult<Audio> {
         if let Ok(path) = path_or_array.extract::<PathBuf>() {
             if sample_rate.is_some() {
                 return Err(PyValueError::new_err(
                     "sample_rate is for arrays; a file's own rate is read from the file",
                 ));
             }
-            return py
-                .detach(|| mouthpiece_sync::sync_file(model, &path, &options))
-                .map_err(error);
+            return Ok(Audio::File(path));
         }
         let rate = sample_rate
             .ok_or_else(|| PyValueError::new_err("an array of samples needs its sample_rate"))?;
-        sync_array(py, model, &options, path_or_array, rate)
-    })?;
-    warn_all(py, &synced.audio.warnings)?;
-    Ok(cues::from_track(&synced.track))
+        let (samples, channels) = array_samples(path_or_array)?;
+        Ok(Audio::Samples {
+            samples,
+            rate,
+            channels,
+        })
+    }
+
+    /// Lip-syncs it from the audio alone.
+    fn sync(&self, model: &Model, options: &SyncOptions) -> Result<Synced, SyncError> {
+        match self {
+            Audio::File(path) => mouthpiece_sync::sync_file(model, path, options),
+            Audio::Samples {
+                samples,
+                rate,
+                channels,
+            } => {
+                mouthpiece_sync::sync_buffer(model, options, samples, *rate, *channels, ARRAY_NAME)
+            }
+        }
+    }
+
+    /// Decodes it whole, as `sync` would.
+    fn decode(&self, options: &SyncOptions) -> Result<Decoded, SyncError> {
+        match self {
+            Audio::File(path) => mouthpiece_sync::decode_file(path, options),
+            Audio::Samples {
+                samples,
+                rate,
+                channels,
+            } => mouthpiece_sync::decode_buffer(options, samples, *rate, *channels, ARRAY_NAME),
+        }
+    }
 }
 
-/// [`sync`] for a numpy array: mono 1-D or (frames, channels) 2-D, converted to `float32`.
-fn sync_array(
-    py: Python<'_>,
-    model: &Model,
-    options: &SyncOptions,
-    array: &Bound<'_, PyAny>,
-    rate: u32,
-) -> PyResult<Synced> {
+/// A numpy array's samples as interleaved `float32` frames: mono 1-D or (frames, channels) 2-D.
+fn array_samples(array: &Bound<'_, PyAny>) -> PyResult<(Vec<f32>, usize)> {
     let array = stream::to_float32(array)?;
-    let (samples, channels) = if let Ok(mono) = array.extract::<PyReadonlyArray1<'_, f32>>() {
-        (mono.as_array().to_vec(), 1)
-    } else if let Ok(frames) = array.extract::<PyReadonlyArray2<'_, f32>>() {
+    if let Ok(mono) = array.extract::<PyReadonlyArray1<'_, f32>>() {
+        return Ok((mono.as_array().to_vec(), 1));
+    }
+    if let Ok(frames) = array.extract::<PyReadonlyArray2<'_, f32>>() {
         let channels = frames.shape()[1];
         // Row by row: (frames, channels) in frame order is the interleaved layout.
-        (frames.as_array().iter().copied().collect(), channels)
-    } else {
-        return Err(PyValueError::new_err(
-            "an array of samples is 1-D (mono) or 2-D (frames, channels)",
-        ));
-    };
-    py.detach(|| mouthpiece_sync::sync_buffer(model, options, &samples, rate, channels, "array"))
-        .map_err(error)
+        return Ok((frames.as_array().iter().copied().collect(), channels));
+    }
+    Err(PyValueError::new_err(
+        "an array of samples is 1-D (mono) or 2-D (frames, channels)",
+    ))
 }
 
 /// Decodes an audio file (WAV, FLAC, MP3, Ogg Vorbis; any rate and channel count) as `sync`

@@ -142,6 +142,43 @@ def test_bad_input_is_an_exception_naming_the_problem(tmp_path):
         mouthpiece.shape("Q")
 
 
+SCRIPT = CLIP.with_suffix(".txt")
+
+
+def test_a_dialog_gives_the_clis_transcript_cues_and_warnings(cli):
+    script = SCRIPT.read_text(encoding="utf-8")
+    samples, rate = mouthpiece.load_audio(CLIP)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cues = mouthpiece.sync(CLIP, dialog=script)
+        # UTF-8 bytes are the same script; an array is the same audio.
+        from_bytes = mouthpiece.sync(CLIP, dialog=SCRIPT.read_bytes())
+        from_array = mouthpiece.sync(samples, sample_rate=rate, dialog=script)
+    assert mouthpiece.to_tsv(cues) == cli("sync", "--live-model", "-q", "--dialog", str(SCRIPT), str(CLIP))
+    assert starts(cues) != starts(mouthpiece.sync(CLIP))
+    assert starts(from_bytes) == starts(cues) and starts(from_array) == starts(cues)
+    fell_back = [str(w.message) for w in caught if issubclass(w.category, mouthpiece.MouthpieceWarning)]
+    assert any(m.startswith(f"{CLIP.name}: ") and "does not fit the script" in m for m in fell_back), fell_back
+    assert any(m.startswith("array: ") for m in fell_back), fell_back
+    # Another language's script is refused whole: the audio-only cues, with a warning.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        wrong = mouthpiece.sync(CLIP, dialog="Guten Morgen, wie geht es dir heute? Ich bin müde.")
+    assert starts(wrong) == starts(mouthpiece.sync(CLIP))
+    assert any("does not match this audio" in str(w.message) for w in caught)
+
+
+def test_a_bad_dialog_is_an_exception_naming_the_problem():
+    with pytest.raises(mouthpiece.MouthpieceError, match=r"dialog: the script is not UTF-8 text \(byte 3 is not\)"):
+        mouthpiece.sync(CLIP, dialog=b"caf\xe9")
+    with pytest.raises(mouthpiece.MouthpieceError, match="dialog: the script is not UTF-8 text"):
+        mouthpiece.sync(CLIP, dialog="caf\udce9")
+    with pytest.raises(TypeError, match="dialog is the text of the script"):
+        mouthpiece.sync(CLIP, dialog=42)
+    with pytest.raises(mouthpiece.MouthpieceError, match="whole frame rates only"):
+        mouthpiece.sync(CLIP, fps=29.97, dialog="hello")
+
+
 def test_silence_warns_and_rests():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

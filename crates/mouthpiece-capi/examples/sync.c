@@ -1,10 +1,13 @@
 /* Lip-syncs an audio file with libmouthpiece's streaming API, pushing it in 10 ms blocks as a
  * microphone would deliver them, and prints the cues as `mouthpiece sync FILE` prints them
- * (Rhubarb TSV). With --offline it asks the library for the whole file's cue file instead.
+ * (Rhubarb TSV). With --offline it asks the library for the whole file's cue file instead;
+ * with --dialog SCRIPT.txt it asks for it in transcript mode, as `mouthpiece sync --dialog`.
  *
  *   cc sync.c $(pkg-config --cflags --libs mouthpiece) -o sync && ./sync clip.flac
+ *   ./sync --dialog clip.txt clip.flac
  */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <mouthpiece.h>
@@ -49,6 +52,56 @@ static int offline(const char *path) {
     return 0;
 }
 
+/* The whole of the file at `path` as a NUL-terminated string (NULL if it cannot be read). */
+static char *read_text(const char *path) {
+    FILE *file = fopen(path, "rb");
+    if (!file) return NULL;
+    size_t size = 0, used = 0;
+    char *text = NULL;
+    for (;;) {
+        if (used + 4096 + 1 > size) {
+            size = 2 * size + 4096 + 1;
+            char *grown = realloc(text, size);
+            if (!grown) break;
+            text = grown;
+        }
+        size_t n = fread(text + used, 1, size - used - 1, file);
+        used += n;
+        if (n == 0) {
+            text[used] = '\0';
+            fclose(file);
+            return text;
+        }
+    }
+    free(text);
+    fclose(file);
+    return NULL;
+}
+
+/* Transcript mode: the script's text to mp_sync_file_dialog; its warnings to stderr. */
+static int dialog(const char *script_path, const char *path) {
+    char *script = read_text(script_path);
+    if (!script) {
+        fprintf(stderr, "error: cannot read the script %s\n", script_path);
+        return 1;
+    }
+    char *tsv = NULL, *warnings = NULL;
+    MpStatus status = mp_sync_file_dialog(NULL, path, script, FPS, MP_VISEME_SET_CH12,
+                                          MP_CUE_FORMAT_TSV, &tsv, &warnings);
+    free(script);
+    if (status != MP_STATUS_OK) return fail();
+    for (const char *line = warnings; *line;) { /* one warning a line */
+        const char *end = strchr(line, '\n');
+        size_t len = end ? (size_t)(end - line) : strlen(line);
+        fprintf(stderr, "warning: %.*s\n", (int)len, line);
+        line += len + (end != NULL);
+    }
+    fputs(tsv, stdout);
+    mp_string_free(warnings);
+    mp_string_free(tsv);
+    return 0;
+}
+
 static int streaming(const char *path) {
     MpAudio audio = {0};
     MpEngine *engine = NULL;
@@ -88,7 +141,8 @@ done:
 
 int main(int argc, char **argv) {
     if (argc == 3 && strcmp(argv[1], "--offline") == 0) return offline(argv[2]);
+    if (argc == 4 && strcmp(argv[1], "--dialog") == 0) return dialog(argv[2], argv[3]);
     if (argc == 2) return streaming(argv[1]);
-    fprintf(stderr, "usage: %s [--offline] AUDIO_FILE\n", argv[0]);
+    fprintf(stderr, "usage: %s [--offline | --dialog SCRIPT.txt] AUDIO_FILE\n", argv[0]);
     return 2;
 }

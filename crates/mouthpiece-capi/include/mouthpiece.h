@@ -31,6 +31,8 @@ typedef enum MpStatus {
   // A bug inside the library; the message says where. The object involved should be
   // destroyed.
   MP_STATUS_PANIC = 6,
+  // Transcript mode's script cannot be used: it is not UTF-8 text.
+  MP_STATUS_SCRIPT = 7,
 } MpStatus;
 
 // A mouth chart: the names shapes are given. Functions take it as a `uint32_t`, so that a
@@ -166,6 +168,23 @@ enum MpStatus mp_sync_file(const struct MpModel *model,
                            uint32_t set,
                            uint32_t format,
                            char **out);
+
+// mp_sync_file in transcript mode: `dialog` is the text of the clip's script (UTF-8,
+// NUL-terminated; NULL: none, which is mp_sync_file), aligned with the built-in phone model
+// as `mouthpiece sync --dialog` aligns it. The mouths follow the script's phones where the
+// audio fits them and come from `model` elsewhere (everywhere, when the script does not fit
+// the audio at all). A script that is not UTF-8 fails with MP_STATUS_SCRIPT. `warnings` NULL
+// ignores the warnings; otherwise `*warnings` is a string to free with mp_string_free: the
+// decoder's and the script's warnings (words guessed, stretches that did not fit the script),
+// one a line, "" when there are none. Whole frame rates only, as for every function here.
+enum MpStatus mp_sync_file_dialog(const struct MpModel *model,
+                                  const char *path,
+                                  const char *dialog,
+                                  uint32_t fps,
+                                  uint32_t set,
+                                  uint32_t format,
+                                  char **out,
+                                  char **warnings);
 
 // Frees a string from this library (NULL is ignored).
 void mp_string_free(char *text);

@@ -1,13 +1,16 @@
 //! Whole files: decoding, lip-syncing a file into cue-file text, and cue files from streamed
 //! events.
 
-use std::ffi::{c_char, CString};
+use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
 
 use mouthpiece_core::{Viseme, VisemeSet};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::cues::{cues_to_string, CueFormat, CueTrack, WriteOptions};
-use mouthpiece_sync::{sync_file, CueStarts, SyncOptions};
+use mouthpiece_sync::{
+    decode_file, load_phone_model, script_from_utf8, sync_file, sync_transcript, CueStarts, Dialog,
+    SyncError, SyncOptions,
+};
 
 use crate::model::{builtin, MpModel};
 use crate::status::{
@@ -117,23 +120,103 @@ pub extern "C" fn mp_sync_file(
     format: u32,
     out: *mut *mut c_char,
 ) -> MpStatus {
+    let no_dialog = std::ptr::null();
+    let no_warnings = std::ptr::null_mut();
+    mp_sync_file_dialog(model, path, no_dialog, fps, set, format, out, no_warnings)
+}
+
+/// mp_sync_file in transcript mode: `dialog` is the text of the clip's script (UTF-8,
+/// NUL-terminated; NULL: none, which is mp_sync_file), aligned with the built-in phone model
+/// as `mouthpiece sync --dialog` aligns it. The mouths follow the script's phones where the
+/// audio fits them and come from `model` elsewhere (everywhere, when the script does not fit
+/// the audio at all). A script that is not UTF-8 fails with MP_STATUS_SCRIPT. `warnings` NULL
+/// ignores the warnings; otherwise `*warnings` is a string to free with mp_string_free: the
+/// decoder's and the script's warnings (words guessed, stretches that did not fit the script),
+/// one a line, "" when there are none. Whole frame rates only, as for every function here.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)] // a C signature: the options are its arguments
+pub extern "C" fn mp_sync_file_dialog(
+    model: *const MpModel,
+    path: *const c_char,
+    dialog: *const c_char,
+    fps: u32,
+    set: u32,
+    format: u32,
+    out: *mut *mut c_char,
+    warnings: *mut *mut c_char,
+) -> MpStatus {
     guard(|| {
-        let path = utf8(path, "path")?;
+        let path = Path::new(utf8(path, "path")?);
         let format = cue_format(format)?;
         let options = SyncOptions {
             fps: frame_rate(fps),
             set: viseme_set(set)?,
             allow_incomplete: false,
         };
+        let script = match dialog.is_null() {
+            true => None,
+            // SAFETY: the caller passes a NUL-terminated string.
+            false => Some(
+                script_from_utf8(unsafe { CStr::from_ptr(dialog) }.to_bytes(), "dialog")
+                    .map_err(|e| Failure::new(MpStatus::Script, e))?,
+            ),
+        };
         // SAFETY: NULL or a model from this library.
-        let synced = match unsafe { model.as_ref() } {
-            Some(model) => sync_file(&model.0, Path::new(path), &options),
-            None => sync_file(&builtin()?, Path::new(path), &options),
+        let builtin_model;
+        let model = match unsafe { model.as_ref() } {
+            Some(model) => &model.0,
+            None => {
+                builtin_model = builtin()?;
+                &builtin_model
+            }
+        };
+        let audio_failure = |e: SyncError| Failure::new(MpStatus::Audio, e);
+        let (track, notes) = match &script {
+            None => {
+                let synced = sync_file(model, path, &options).map_err(audio_failure)?;
+                (synced.track, synced.audio.warnings)
+            }
+            Some(script) => {
+                let phone_model =
+                    load_phone_model(None).map_err(|e| Failure::new(MpStatus::Model, e))?;
+                let dialog = Dialog {
+                    script,
+                    phone_model: &phone_model,
+                };
+                let decoded = decode_file(path, &options).map_err(audio_failure)?;
+                let transcribed = sync_transcript(model, dialog, &decoded, &options)
+                    .map_err(transcript_failure)?;
+                let mut notes = decoded.audio.warnings.clone();
+                notes.extend(mouthpiece_sync::warnings(
+                    &transcribed.alignment,
+                    "dialog",
+                    &decoded.sound_file,
+                ));
+                (transcribed.track, notes)
+            }
+        };
+        let text = write_track(&track, options.set, format, fps)?;
+        write_out(out, "out", text.into_raw())?;
+        match warnings.is_null() {
+            true => Ok(()),
+            false => {
+                // No NUL inside: the library's messages are text.
+                let lines = CString::new(notes.join("\n").replace('\0', " ")).unwrap_or_default();
+                write_out(warnings, "warnings", lines.into_raw())
+            }
         }
-        .map_err(|e| Failure::new(MpStatus::Audio, e))?;
-        let text = write_track(&synced.track, options.set, format, fps)?;
-        write_out(out, "out", text.into_raw())
     })
+}
+
+/// The status of a transcript-mode failure: the phone model's, the engine's at a frame rate
+/// transcript mode does not animate, else the audio's.
+fn transcript_failure(e: SyncError) -> Failure {
+    let status = match &e {
+        SyncError::PhoneModel { .. } => MpStatus::Model,
+        SyncError::TranscriptFps(_) | SyncError::Engine(_) => MpStatus::Engine,
+        _ => MpStatus::Audio,
+    };
+    Failure::new(status, e)
 }
 
 /// Frees a string from this library (NULL is ignored).

@@ -24,6 +24,8 @@ pub enum MpStatus {
     /// A bug inside the library; the message says where. The object involved should be
     /// destroyed.
     Panic = 6,
+    /// Transcript mode's script cannot be used: it is not UTF-8 text.
+    Script = 7,
 }
 
 /// A failed call: its status and message.

@@ -225,3 +225,86 @@ fn a_streamed_track_writes_the_cue_file_of_the_offline_pipeline() {
     assert_eq!(streamed, offline);
     assert!(streamed.matches("\"value\"").count() > 3, "{streamed}");
 }
+
+/// The text of `*text`, freed.
+fn take_string(text: *mut std::ffi::c_char) -> String {
+    // SAFETY: a string from this library, freed once below.
+    let owned = unsafe { CStr::from_ptr(text) }
+        .to_str()
+        .unwrap()
+        .to_string();
+    mp_string_free(text);
+    owned
+}
+
+#[test]
+fn a_script_gives_transcript_mode_and_its_warnings() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/librivox");
+    let clip = CString::new(fixtures.join("austen-0870.flac").to_str().unwrap()).unwrap();
+    let script = std::fs::read_to_string(fixtures.join("austen-0870.txt")).unwrap();
+    let dialog = CString::new(script).unwrap();
+    let (ch12, tsv) = (MpVisemeSet::Ch12 as u32, MpCueFormat::Tsv as u32);
+    let sync = |dialog: *const std::ffi::c_char| {
+        let (mut text, mut warnings) = (null_mut(), null_mut());
+        let status = mp_sync_file_dialog(
+            std::ptr::null(),
+            clip.as_ptr(),
+            dialog,
+            24,
+            ch12,
+            tsv,
+            &mut text,
+            &mut warnings,
+        );
+        assert_eq!(status, MpStatus::Ok, "{}", last_error());
+        (take_string(text), take_string(warnings))
+    };
+    let mut audio_only = null_mut();
+    assert_eq!(
+        mp_sync_file(
+            std::ptr::null(),
+            clip.as_ptr(),
+            24,
+            ch12,
+            tsv,
+            &mut audio_only
+        ),
+        MpStatus::Ok
+    );
+    let audio_only = take_string(audio_only);
+    // NULL is no script: mp_sync_file's cues, no warnings.
+    assert_eq!(sync(std::ptr::null()), (audio_only.clone(), String::new()));
+    // The clip's own script: other cues, and the stretches that fall back named.
+    let (cues, warnings) = sync(dialog.as_ptr());
+    assert_ne!(cues, audio_only);
+    assert!(
+        warnings
+            .lines()
+            .all(|l| l.starts_with("austen-0870.flac: ")),
+        "{warnings}"
+    );
+    assert!(warnings.contains("does not fit the script"), "{warnings}");
+    // Another language's script is refused whole: the audio-only cues, and a warning.
+    let wrong = CString::new("Guten Morgen, wie geht es dir heute? Ich bin müde.").unwrap();
+    let (cues, warnings) = sync(wrong.as_ptr());
+    assert_eq!(cues, audio_only);
+    assert!(warnings.contains("does not match this audio"), "{warnings}");
+    // Not UTF-8: refused, by name.
+    let latin1 = CString::new(b"caf\xe9".to_vec()).unwrap();
+    let mut text = null_mut();
+    assert_refused(
+        mp_sync_file_dialog(
+            std::ptr::null(),
+            clip.as_ptr(),
+            latin1.as_ptr(),
+            24,
+            ch12,
+            tsv,
+            &mut text,
+            null_mut(),
+        ),
+        MpStatus::Script,
+        "dialog: the script is not UTF-8 text (byte 3 is not)",
+    );
+    assert!(text.is_null());
+}

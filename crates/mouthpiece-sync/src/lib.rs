@@ -22,8 +22,8 @@ pub mod transcript;
 
 pub use model::{builtin_model, load_file_model, load_model, load_phone_model, ModelSourceError};
 pub use pipeline::{
-    decode_stream, first_bad_sample, frame_cue_starts, sync_buffer, sync_file, sync_frames,
-    sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
+    decode_buffer, decode_file, decode_stream, first_bad_sample, frame_cue_starts, sync_buffer,
+    sync_file, sync_frames, sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
 };
 pub use transcript::{
     read_script, script_from_utf8, sync_transcript, sync_transcript_with, warnings, Dialog,

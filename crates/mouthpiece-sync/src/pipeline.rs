@@ -155,11 +155,7 @@ fn clip_track(
 /// Lip-syncs the audio file at `path` (any format and rate `mouthpiece sync` reads). The track's
 /// sound file is the file's name, as `mouthpiece sync` writes it.
 pub fn sync_file(model: &Model, path: &Path, options: &SyncOptions) -> Result<Synced, SyncError> {
-    let sound_file = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    sync_stream(model, options, sound_file, |on_block| {
+    sync_stream(model, options, file_name(path), |on_block| {
         stream_audio(path, on_block)
     })
 }
@@ -178,6 +174,33 @@ pub fn sync_buffer(
     sync_stream(model, options, name.to_string(), |on_block| {
         stream_samples(interleaved, rate, channels, name, on_block)
     })
+}
+
+/// Decodes the audio file at `path` whole, as [`sync_file`] reads it (transcript mode).
+pub fn decode_file(path: &Path, options: &SyncOptions) -> Result<Decoded, SyncError> {
+    decode_stream(options, file_name(path), |on_block| {
+        stream_audio(path, on_block)
+    })
+}
+
+/// Decodes audio in memory whole, as [`sync_buffer`] reads it (transcript mode).
+pub fn decode_buffer(
+    options: &SyncOptions,
+    interleaved: &[f32],
+    rate: u32,
+    channels: usize,
+    name: &str,
+) -> Result<Decoded, SyncError> {
+    decode_stream(options, name.to_string(), |on_block| {
+        stream_samples(interleaved, rate, channels, name, on_block)
+    })
+}
+
+/// The name a file's cue track gives as its sound file: the file's name.
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// Lip-syncs what `decode` delivers: it hands 16 kHz mono blocks to the callback it is given
