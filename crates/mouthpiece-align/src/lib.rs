@@ -11,7 +11,8 @@
 //!   where the alignment is credible, the audio-only visemes elsewhere
 //! ```
 //!
-//! No I/O: the caller reads the script, runs the phone model and prints the [`Note`]s.
+//! No I/O: the caller (`mouthpiece_sync::sync_transcript`) reads the script, runs the phone
+//! model and the audio-only model, and hands on the [`Note`]s.
 
 mod credibility;
 mod graph;
