@@ -22,10 +22,9 @@ use crate::pipeline::{sync_frames, Decoded, SyncError, SyncOptions};
 /// Audio-only context either side of a stretch that falls back, in seconds. A window's first
 /// and last frames differ from a whole-file run's: the input's gain control starts afresh (its
 /// release takes 1 s), the bidirectional model's backward pass starts at the window's end, and
-/// the noise filter has no history. A second covers the gain's time constant and the recurrent
-/// state's memory (a few hundred milliseconds), so the stretch's own frames are those of the
-/// whole-file run almost everywhere; on the dev set the windowed figures equal the whole-file
-/// ones (docs/transcript.md).
+/// the noise filter has no history. A second is the gain's release time constant, and on the
+/// dev set it is enough: every cue file is byte for byte the whole-file run's
+/// (docs/transcript.md, "How it works").
 pub const FALLBACK_MARGIN_S: f64 = 1.0;
 
 /// The audio's model steps, in samples at [`TARGET_RATE`]: a window starts on a step so that
