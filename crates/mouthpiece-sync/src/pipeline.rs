@@ -50,6 +50,36 @@ pub enum SyncError {
         /// What the decoder found, without what it did about it.
         reasons: String,
     },
+    /// Transcript mode's script file could not be read.
+    #[error("cannot read the script {}: {detail}", path.display())]
+    ScriptRead {
+        /// The script file.
+        path: std::path::PathBuf,
+        /// What reading it said.
+        detail: std::io::Error,
+    },
+    /// Transcript mode's script is not UTF-8 text.
+    #[error("{name}: the script is not UTF-8 text (byte {byte} is not); save it as UTF-8")]
+    ScriptNotUtf8 {
+        /// The script file, or what the caller calls the script.
+        name: String,
+        /// The offset of the first byte that is not UTF-8.
+        byte: usize,
+    },
+    /// The phone model cannot run on this audio or gives no phone posteriors.
+    #[error("{audio}: transcript mode failed: the phone model cannot be used: {detail}")]
+    PhoneModel {
+        /// The audio's name.
+        audio: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// Transcript mode at a frame rate that is not a whole number of frames per second.
+    #[error(
+        "transcript mode animates whole frame rates only, not {0} fps: use {whole} fps",
+        whole = .0.as_f64().round()
+    )]
+    TranscriptFps(Fps),
 }
 
 /// A lip-synced clip.
@@ -125,11 +155,7 @@ fn clip_track(
 /// Lip-syncs the audio file at `path` (any format and rate `mouthpiece sync` reads). The track's
 /// sound file is the file's name, as `mouthpiece sync` writes it.
 pub fn sync_file(model: &Model, path: &Path, options: &SyncOptions) -> Result<Synced, SyncError> {
-    let sound_file = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    sync_stream(model, options, sound_file, |on_block| {
+    sync_stream(model, options, file_name(path), |on_block| {
         stream_audio(path, on_block)
     })
 }
@@ -148,6 +174,33 @@ pub fn sync_buffer(
     sync_stream(model, options, name.to_string(), |on_block| {
         stream_samples(interleaved, rate, channels, name, on_block)
     })
+}
+
+/// Decodes the audio file at `path` whole, as [`sync_file`] reads it (transcript mode).
+pub fn decode_file(path: &Path, options: &SyncOptions) -> Result<Decoded, SyncError> {
+    decode_stream(options, file_name(path), |on_block| {
+        stream_audio(path, on_block)
+    })
+}
+
+/// Decodes audio in memory whole, as [`sync_buffer`] reads it (transcript mode).
+pub fn decode_buffer(
+    options: &SyncOptions,
+    interleaved: &[f32],
+    rate: u32,
+    channels: usize,
+    name: &str,
+) -> Result<Decoded, SyncError> {
+    decode_stream(options, name.to_string(), |on_block| {
+        stream_samples(interleaved, rate, channels, name, on_block)
+    })
+}
+
+/// The name a file's cue track gives as its sound file: the file's name.
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// Lip-syncs what `decode` delivers: it hands 16 kHz mono blocks to the callback it is given
