@@ -6,25 +6,36 @@
 #   2. its dev figures next to Rhubarb 1.14's on the same 108 files (dev speakers' eval/);
 #   3. the shipped model: the same recipe retrained on every shared speaker (as the corpus README
 #      allows), written to models/ and embedded by the next build.
+# The live model learns from the offline one too (knowledge distillation, --teacher): step 1
+# from the offline train-split model (run `tools/train-default-model.sh offline` first), step 3
+# from models/offline.safetensors.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 recipe=${1:-default}
 case $recipe in
-  default) model=default ;;
-  offline) model=offline ;;
+  default) model=default
+    split_teacher=(--teacher target/offline-model/trainsplit.safetensors)
+    all_teacher=(--teacher models/offline.safetensors) ;;
+  offline) model=offline split_teacher=() all_teacher=() ;;
   *) echo "usage: $0 [default|offline]" >&2; exit 2 ;;
 esac
+if [[ $recipe == default && ! -f target/offline-model/trainsplit.safetensors ]]; then
+  echo "$0: the live model's teacher target/offline-model/trainsplit.safetensors is missing: run $0 offline first" >&2
+  exit 2
+fi
 # shellcheck source=tools/training-env.sh
 source tools/training-env.sh "target/$model-model"
 
 time $mp train "$corpus/train" --recipe "$recipe" --speakers SF1,SF2,TF1,SM1,TM1,TM2 \
-  --val-speakers TF2,SM2 --seed 1 --cache "$out/cache" -o "$out/trainsplit.safetensors" --force
+  --val-speakers TF2,SM2 --seed 1 "${split_teacher[@]}" --cache "$out/cache" \
+  -o "$out/trainsplit.safetensors" --force
 $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2 \
   --compare "$shared/reference/rhubarb/vcc2016/sphinx/eval" \
   --compare "$shared/reference/rhubarb/vcc2016/dialog/eval" \
   --compare "$shared/reference/rhubarb/vcc2016/phonetic/eval" | tee "$out/trainsplit-eval.txt"
 
-time $mp train "$corpus" --recipe "$recipe" --seed 1 --cache "$out/cache" -o "$out/all.safetensors" --force
+time $mp train "$corpus" --recipe "$recipe" --seed 1 "${all_teacher[@]}" --cache "$out/cache" \
+  -o "$out/all.safetensors" --force
 cp "$out/all.safetensors" "models/$model.safetensors"
 echo "models/$model.safetensors updated; rebuild to embed it"

@@ -122,7 +122,9 @@ impl Recipe {
     ///
     /// An auxiliary loss on each step's phone (weight 0.5; the outputs are dropped at export)
     /// added 0.9 points of mouth class, 0.9 of the 12-set and 1.4 of closed-lip recall on the
-    /// dev speakers (mean of three seeds, docs/robustness.md).
+    /// dev speakers (mean of three seeds, docs/robustness.md). Given a `--teacher` (the
+    /// offline model), half of each step's target is the teacher's probabilities: another 0.5
+    /// of mouth class and 0.7 of the 12-set (three seeds, docs/robustness.md).
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
@@ -134,21 +136,22 @@ impl Recipe {
             augment: AugmentSpec::parse("speed,vtlp,noise,reverb,phone").expect("valid list"),
             weight_average: Some(0.999),
             phone_loss: 0.5,
+            distill: 0.5,
             ..Recipe::paper()
         }
     }
 
     /// The offline model for files (`sync`, `rhubarb`): the default recipe with a second,
     /// backward LSTM and no temporal shift (the backward direction sees the future), trained on
-    /// 500 ms pieces so that each piece's backward pass has some future to read; without the
-    /// auxiliary phone loss, which has not been measured for it.
+    /// 500 ms pieces so that each piece's backward pass has some future to read. The auxiliary
+    /// phone loss is kept: it added 0.5 points of mouth class and 0.4 of the 12-set (seed 1,
+    /// docs/robustness.md).
     pub fn offline() -> Self {
         Recipe {
             name: "offline".into(),
             shift: 0,
             bidirectional: true,
             chunk_steps: Some(50),
-            phone_loss: 0.0,
             ..Recipe::default_recipe()
         }
     }
@@ -253,7 +256,8 @@ mod tests {
         let d = Recipe::default_recipe();
         assert_eq!((d.hidden, d.shift), (256, Recipe::paper().shift));
         assert_eq!((d.label_smoothing, d.mouth_class_loss), (0.0, 0.0));
-        assert_eq!((d.phone_loss, Recipe::offline().phone_loss), (0.5, 0.0));
+        assert_eq!((d.phone_loss, Recipe::offline().phone_loss), (0.5, 0.5));
+        assert_eq!((d.distill, Recipe::paper().distill), (0.5, 0.0));
     }
 
     #[test]
