@@ -4,7 +4,7 @@
 #   example (crates/mouthpiece-capi/examples/sync.c) with cc through pkg-config, shared and
 #   static, checks that its cues equal `mouthpiece sync --live-model`'s for the bundled clip
 #   (and `--dialog`'s with its script: transcript mode), and runs it under valgrind (create ->
-#   push -> finish -> destroy, decoding and writing included);
+#   push -> finish -> destroy, decoding and writing included; and transcript mode);
 # - the Python package: a virtualenv (target/bindings-venv) with the pinned maturin, pytest and
 #   NumPy of bindings/python/requirements-test.txt, the wheel built with maturin into the
 #   workspace's target/, installed, and its pytest suite.
@@ -71,8 +71,8 @@ same_cues() { # PROGRAM [ARGS...]: its stdout equals `mouthpiece sync --live-mod
 check "C example, streamed in 10 ms blocks, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" "$clip"
 check "C example, mp_sync_file, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" --offline "$clip"
 check "C example linked statically" same_cues "$work/sync-static" "$clip"
-same_dialog_cues() { # the C example's transcript mode prints `mouthpiece sync --dialog`'s cues
-  "$work/sync" --dialog "$script" "$clip" >"$work/out.tsv" 2>"$work/err.log" || { cat "$work/err.log" >&2; return 1; }
+same_dialog_cues() { # [PROGRAM PREFIX...]: the C example's transcript mode prints `mouthpiece sync --dialog`'s cues
+  "$@" "$work/sync" --dialog "$script" "$clip" >"$work/out.tsv" 2>"$work/err.log" || { cat "$work/err.log" >&2; return 1; }
   ! cmp -s "$work/cli.tsv" "$work/cli-dialog.tsv" && diff "$work/cli-dialog.tsv" "$work/out.tsv" >&2 &&
     grep -q "does not fit the script" "$work/err.log"
 }
@@ -101,6 +101,9 @@ check "C example reports a missing file by name" names_the_missing_file
 check "valgrind: no leak or invalid access over load, create, push, finish, write, destroy" \
   same_cues valgrind --leak-check=full --error-exitcode=1 --quiet \
   --suppressions=crates/mouthpiece-capi/valgrind.supp "$work/sync" "$clip"
+check "valgrind: no leak or invalid access in transcript mode (script, phone model, alignment, windows)" \
+  same_dialog_cues valgrind --leak-check=full --error-exitcode=1 --quiet \
+  --suppressions=crates/mouthpiece-capi/valgrind.supp
 
 # --- Python --------------------------------------------------------------------------------
 venv=$target/bindings-venv
