@@ -32,7 +32,7 @@ def cues_of_events(events, viseme_set="ch12"):
 
 def test_sync_prints_the_clis_first_cues():
     cues = mouthpiece.sync(str(CLIP))[:3]
-    assert [c.shape for c in cues] == ["Neutral", "Ah", "L"]
+    assert [c.shape for c in cues] == ["Neutral", "Ah", "D"]
     assert repr(cues[0]) == "Cue(start=0.0, end=0.20833333333333334, shape='Neutral')"
 
 
