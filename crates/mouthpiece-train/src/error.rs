@@ -22,9 +22,9 @@ pub enum TrainError {
         /// The I/O error.
         error: std::io::Error,
     },
-    /// The `--init` model cannot be used.
+    /// A model file (`--init`, `--teacher`) cannot be used.
     #[error("{} is not a usable model file: {error}", path.display())]
-    InitModel {
+    ModelFile {
         /// The model file.
         path: PathBuf,
         /// Why.

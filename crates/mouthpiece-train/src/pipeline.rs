@@ -123,7 +123,7 @@ fn keep_freed_memory() {
 
 /// Runs `job`, reporting through `observer`; writes the model to `job.output`.
 pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
-    let init = job.init.as_deref().map(load_init).transpose()?;
+    let init = job.init.as_deref().map(load_model_file).transpose()?;
     let recipe = effective_recipe(job, init.as_ref(), observer)?;
     if let Some(dir) = job.output.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(TrainError::io("create", dir))?;
@@ -350,9 +350,10 @@ fn prepare_data(
     })
 }
 
-fn load_init(path: &Path) -> Result<Model> {
+/// Reads a model file (`--init`, `--teacher`).
+pub(crate) fn load_model_file(path: &Path) -> Result<Model> {
     let bytes = std::fs::read(path).map_err(TrainError::io("read", path))?;
-    Model::from_bytes(&bytes).map_err(|error| TrainError::InitModel {
+    Model::from_bytes(&bytes).map_err(|error| TrainError::ModelFile {
         path: path.to_path_buf(),
         error,
     })

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::dataset::Dataset;
 use crate::error::{Result, TrainError};
-use crate::pipeline::describe_model_file;
+use crate::pipeline::{describe_model_file, load_model_file};
 
 /// The loaded teacher models.
 pub struct Teachers {
@@ -65,11 +65,7 @@ impl Teachers {
 }
 
 fn load_teacher(path: &Path, features: &FeatureConfig) -> Result<Model> {
-    let bytes = std::fs::read(path).map_err(TrainError::io("read", path))?;
-    let model = Model::from_bytes(&bytes).map_err(|error| TrainError::InitModel {
-        path: path.to_path_buf(),
-        error,
-    })?;
+    let model = load_model_file(path)?;
     let refuse = |why: String| {
         Err(TrainError::Invalid(format!(
             "--teacher {}: {why}",

@@ -321,6 +321,9 @@ fn a_teacher_takes_its_share_of_the_targets_and_is_named_in_the_provenance() {
     let mut other_features = student.clone();
     other_features.past_only_deltas = true;
     refused(&other_features, "its features differ from the run's");
+    let mut not_a_model = student.clone();
+    not_a_model.teachers = vec![fx.corpus.join("austen-0870.flac")];
+    refused(&not_a_model, "austen-0870.flac is not a usable model file");
     let mut phones = fx.job("phones", 1);
     phones.outputs = ModelOutputs::Phones;
     train(&phones);
