@@ -7,21 +7,22 @@
 #   3. the shipped model: the same recipe retrained on every shared speaker (as the corpus README
 #      allows), written to models/ and embedded by the next build.
 # The live model learns from the offline one too (knowledge distillation, --teacher): step 1
-# from the offline train-split model (run `tools/train-default-model.sh offline` first), step 3
-# from models/offline.safetensors.
+# from the offline train-split model (run `tools/train-default-model.sh offline` first; TEACHER=
+# names it when that run's OUT= moved it), step 3 from models/offline.safetensors.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 recipe=${1:-default}
 case $recipe in
   default) model=default
-    split_teacher=(--teacher target/offline-model/trainsplit.safetensors)
+    teacher=${TEACHER:-target/offline-model/trainsplit.safetensors}
+    split_teacher=(--teacher "$teacher")
     all_teacher=(--teacher models/offline.safetensors) ;;
   offline) model=offline split_teacher=() all_teacher=() ;;
   *) echo "usage: $0 [default|offline]" >&2; exit 2 ;;
 esac
-if [[ $recipe == default && ! -f target/offline-model/trainsplit.safetensors ]]; then
-  echo "$0: the live model's teacher target/offline-model/trainsplit.safetensors is missing: run $0 offline first" >&2
+if [[ $recipe == default && ! -f $teacher ]]; then
+  echo "$0: the live model's teacher $teacher is missing: run $0 offline first (or name it with TEACHER=)" >&2
   exit 2
 fi
 # shellcheck source=tools/training-env.sh

@@ -12,7 +12,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=tools/training-env.sh
 source tools/training-env.sh target/phone-model
-recipe=(--recipe offline --targets phones --seed 1 --cache "$out/cache")
+# phone_loss=0: the offline recipe's auxiliary phone loss is for viseme models; here the phones
+# are the targets themselves.
+recipe=(--recipe offline --set phone_loss=0 --targets phones --seed 1 --cache "$out/cache")
 
 time $mp train "$corpus/train" --speakers SF1,SF2,TF1,SM1,TM1,TM2 --val-speakers TF2,SM2 \
   "${recipe[@]}" -o "$out/trainsplit.safetensors" --force
