@@ -136,7 +136,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         |m| m.metadata().features.clone(),
     );
     let started = Instant::now();
-    let teachers = Teachers::load(&job.teachers, &features)?;
+    let teachers = Teachers::load(&job.teachers, job.outputs, &features)?;
     let data = prepare_data(job, &features, init.as_ref(), &teachers, observer)?;
     let loading_seconds = started.elapsed().as_secs_f64();
     let identity = RunIdentity {
@@ -263,11 +263,6 @@ fn effective_recipe(
              give one with --set distill=W (0 < W <= 1)",
             recipe.name
         )));
-    }
-    if job.outputs == ModelOutputs::Phones && !job.teachers.is_empty() {
-        return Err(TrainError::Invalid(
-            "--teacher: a phone model learns phones, the teachers give visemes".into(),
-        ));
     }
     if job.outputs == ModelOutputs::Phones && recipe.phone_loss > 0.0 {
         return Err(TrainError::Invalid(

@@ -1,10 +1,13 @@
 //! Soft targets from teacher models (knowledge distillation, Hinton et al. 2015): every
 //! training utterance — perturbed copies included, each seen as the teacher hears it — gets the
-//! teachers' mean viseme probabilities for each of its steps, which [`crate::batch`] mixes into
-//! the training targets with the recipe's `distill` weight.
+//! teachers' mean probabilities (of visemes, or of phones for a phone model) for each of its
+//! steps, which [`crate::batch`] mixes into the training targets with the recipe's `distill`
+//! weight.
 //!
 //! A bidirectional (offline) teacher knows what the live student, 60 ms ahead, must guess; its
 //! probabilities say which confusions are plausible where a one-hot reference says nothing.
+//! Several teachers of the student's own kind (an ensemble of seeds) pass on most of what their
+//! mean knows to one model that costs one model's time.
 
 use std::path::{Path, PathBuf};
 
@@ -20,25 +23,30 @@ use crate::pipeline::{describe_model_file, load_model_file};
 /// The loaded teacher models.
 pub struct Teachers {
     models: Vec<(PathBuf, Model)>,
+    outputs: ModelOutputs,
 }
 
 impl Teachers {
-    /// Reads `paths`: viseme models whose features are `features` (the student's, since the
-    /// teachers read the student's feature frames).
-    pub fn load(paths: &[PathBuf], features: &FeatureConfig) -> Result<Self> {
+    /// Reads `paths`: models with the student's outputs and features (the teachers read the
+    /// student's feature frames).
+    pub fn load(
+        paths: &[PathBuf],
+        outputs: ModelOutputs,
+        features: &FeatureConfig,
+    ) -> Result<Self> {
         let models = paths
             .iter()
-            .map(|path| Ok((path.clone(), load_teacher(path, features)?)))
+            .map(|path| Ok((path.clone(), load_teacher(path, outputs, features)?)))
             .collect::<Result<_>>()?;
-        Ok(Teachers { models })
+        Ok(Teachers { models, outputs })
     }
 
     /// Sets `soft` of every utterance of `data` (features not yet normalised) to the teachers'
-    /// mean probabilities, `steps × 12` values.
+    /// mean probabilities, `steps × classes` values.
     pub fn label(&self, data: &mut Dataset) {
         data.utterances.par_iter_mut().for_each(|u| {
             let steps = u.steps();
-            let mut soft = vec![0.0f32; steps * ModelOutputs::Visemes.classes()];
+            let mut soft = vec![0.0f32; steps * self.outputs.classes()];
             for (_, model) in &self.models {
                 // The features hold the silence tail after the audio, so the last d steps come out.
                 let probs = posteriors_of_frames(model, u.features.clone(), steps).probs;
@@ -64,7 +72,7 @@ impl Teachers {
     }
 }
 
-fn load_teacher(path: &Path, features: &FeatureConfig) -> Result<Model> {
+fn load_teacher(path: &Path, outputs: ModelOutputs, features: &FeatureConfig) -> Result<Model> {
     let model = load_model_file(path)?;
     let refuse = |why: String| {
         Err(TrainError::Invalid(format!(
@@ -72,10 +80,11 @@ fn load_teacher(path: &Path, features: &FeatureConfig) -> Result<Model> {
             path.display()
         )))
     };
-    if model.outputs() != ModelOutputs::Visemes {
+    if model.outputs() != outputs {
         return refuse(format!(
-            "its outputs are {}, a teacher must give the visemes",
-            model.metadata().viseme_set
+            "its outputs are {} where the run trains {}: a teacher gives what the student learns",
+            model.metadata().viseme_set,
+            outputs.set_id()
         ));
     }
     if &model.metadata().features != features {
@@ -113,7 +122,8 @@ mod tests {
             }],
         };
         let models = teachers.iter().map(|m| ("t".into(), m.clone())).collect();
-        Teachers { models }.label(&mut data);
+        let outputs = ModelOutputs::Visemes;
+        Teachers { models, outputs }.label(&mut data);
         let soft = &data.utterances[0].soft;
         assert_eq!(soft.len(), steps * 12);
         let [a, b] = teachers.map(|m| posteriors(&m, &samples).unwrap());

@@ -329,7 +329,20 @@ fn a_teacher_takes_its_share_of_the_targets_and_is_named_in_the_provenance() {
     train(&phones);
     let mut phone_teacher = student.clone();
     phone_teacher.teachers = vec![fx.model_path("phones")];
-    refused(&phone_teacher, "a teacher must give the visemes");
+    refused(&phone_teacher, "a teacher gives what the student learns");
+    let mut phone_student = fx.job("phone-student", 1);
+    phone_student.outputs = ModelOutputs::Phones;
+    phone_student.recipe.distill = 0.5;
+    phone_student.teachers = vec![fx.model_path("plain")];
+    refused(&phone_student, "a teacher gives what the student learns");
+    // A phone model learns from phone models: its targets take their 40 classes.
+    phone_student.teachers = vec![fx.model_path("phones")];
+    let taught = Model::from_bytes(&train(&phone_student).1).unwrap();
+    assert_eq!(taught.outputs(), ModelOutputs::Phones);
+    assert_ne!(
+        taught.weights(),
+        Model::from_bytes(&train(&phones).1).unwrap().weights()
+    );
 }
 
 #[test]
