@@ -156,12 +156,12 @@ fn sync(
             Ok(synced.track)
         }
         Some(script) => {
-            let phone_model = py
-                .detach(|| mouthpiece_sync::load_phone_model(None))
+            let phone_models = py
+                .detach(|| mouthpiece_sync::load_phone_models(&[]))
                 .map_err(error)?;
             let dialog = Dialog {
                 script,
-                phone_model: &phone_model,
+                phone_models: &phone_models,
             };
             let (decoded, transcribed) = py
                 .detach(|| {

@@ -8,8 +8,8 @@ use mouthpiece_core::{Viseme, VisemeSet};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::cues::{cues_to_string, CueFormat, CueTrack, WriteOptions};
 use mouthpiece_sync::{
-    decode_file, load_phone_model, script_from_utf8, sync_file, sync_transcript, CueStarts, Dialog,
-    SyncError, SyncOptions,
+    decode_file, load_phone_models, script_from_utf8, sync_file, sync_transcript, CueStarts,
+    Dialog, SyncError, SyncOptions,
 };
 
 use crate::model::{builtin, MpModel};
@@ -177,11 +177,11 @@ pub extern "C" fn mp_sync_file_dialog(
                 (synced.track, synced.audio.warnings)
             }
             Some(script) => {
-                let phone_model =
-                    load_phone_model(None).map_err(|e| Failure::new(MpStatus::Model, e))?;
+                let phone_models =
+                    load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))?;
                 let dialog = Dialog {
                     script,
-                    phone_model: &phone_model,
+                    phone_models: &phone_models,
                 };
                 let decoded = decode_file(path, &options).map_err(audio_failure)?;
                 let transcribed = sync_transcript(model, dialog, &decoded, &options)

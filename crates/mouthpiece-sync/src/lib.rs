@@ -20,7 +20,7 @@ pub mod model;
 pub mod pipeline;
 pub mod transcript;
 
-pub use model::{builtin_model, load_file_model, load_model, load_phone_model, ModelSourceError};
+pub use model::{builtin_model, load_file_model, load_model, load_phone_models, ModelSourceError};
 pub use pipeline::{
     decode_buffer, decode_file, decode_stream, first_bad_sample, frame_cue_starts, sync_buffer,
     sync_file, sync_frames, sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,

@@ -99,10 +99,16 @@ pub fn load_model(path: Option<&Path>) -> Result<Model, ModelSourceError> {
     load(path, ModelOutputs::Visemes)
 }
 
-/// Loads the phone model file at `path` (transcript mode), or the built-in one when `path` is
-/// `None`.
-pub fn load_phone_model(path: Option<&Path>) -> Result<Model, ModelSourceError> {
-    load(path, ModelOutputs::Phones)
+/// Loads transcript mode's phone models: each file of `paths`, or the built-in one when there
+/// are none.
+pub fn load_phone_models(paths: &[PathBuf]) -> Result<Vec<Model>, ModelSourceError> {
+    match paths {
+        [] => Ok(vec![load(None, ModelOutputs::Phones)?]),
+        _ => paths
+            .iter()
+            .map(|path| load(Some(path), ModelOutputs::Phones))
+            .collect(),
+    }
 }
 
 /// The live lip-sync model built into the library (`models/default.safetensors` at build time).

@@ -12,7 +12,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use mouthpiece_align::{align, AlignConfig, Alignment, PhonePosteriors, Script};
-use mouthpiece_core::posteriors::posteriors;
+use mouthpiece_core::posteriors::{posteriors, Posteriors};
 use mouthpiece_core::{Model, Viseme};
 use mouthpiece_io::audio::TARGET_RATE;
 use mouthpiece_io::cues::CueTrack;
@@ -31,13 +31,14 @@ pub const FALLBACK_MARGIN_S: f64 = 1.0;
 /// its steps are the whole file's.
 const STEP_SAMPLES: u64 = 160;
 
-/// A script and the phone model that aligns it: what transcript mode adds to a lip sync.
+/// A script and the phone models that align it: what transcript mode adds to a lip sync.
 #[derive(Clone, Copy, Debug)]
 pub struct Dialog<'a> {
     /// The script, parsed ([`read_script`], [`script_from_utf8`] or [`Script::parse`]).
     pub script: &'a Script,
-    /// A phone model ([`crate::load_phone_model`]).
-    pub phone_model: &'a Model,
+    /// One phone model or several ([`crate::load_phone_model`]): the aligner reads the mean of
+    /// their probabilities.
+    pub phone_models: &'a [Model],
 }
 
 /// A clip lip-synced with its script.
@@ -123,11 +124,32 @@ fn align_samples(dialog: Dialog<'_>, decoded: &Decoded) -> Result<Alignment, Syn
         audio: decoded.sound_file.clone(),
         detail,
     };
-    let p =
-        posteriors(dialog.phone_model, &decoded.samples).map_err(|e| unusable(e.to_string()))?;
+    let p = mean_posteriors(dialog.phone_models, &decoded.samples).map_err(unusable)?;
     let posteriors = PhonePosteriors::new(p.classes, p.step_ms, &p.probs)
         .map_err(|e| unusable(e.to_string()))?;
     Ok(align(dialog.script, &posteriors, &AlignConfig::default()))
+}
+
+/// The mean of the phone models' probabilities for every step of `samples`.
+fn mean_posteriors(models: &[Model], samples: &[f32]) -> Result<Posteriors, String> {
+    let (first, rest) = models.split_first().ok_or("no phone model given")?;
+    let mut mean = posteriors(first, samples).map_err(|e| e.to_string())?;
+    for model in rest {
+        let p = posteriors(model, samples).map_err(|e| e.to_string())?;
+        if (p.classes, p.frames) != (mean.classes, mean.frames) {
+            return Err(format!(
+                "the phone models disagree: {} × {} probabilities against {} × {}",
+                p.frames, p.classes, mean.frames, mean.classes
+            ));
+        }
+        mean.probs
+            .iter_mut()
+            .zip(&p.probs)
+            .for_each(|(m, x)| *m += x);
+    }
+    let share = 1.0 / models.len() as f32;
+    mean.probs.iter_mut().for_each(|m| *m *= share);
+    Ok(mean)
 }
 
 /// Where the audio-only model runs: the output frames it fills and the samples it reads.
@@ -249,6 +271,23 @@ mod tests {
         (0..frames)
             .map(|k| marked.iter().any(|&(start, end)| start <= k && k < end))
             .collect()
+    }
+
+    #[test]
+    fn several_phone_models_give_the_mean_of_their_probabilities() {
+        use mouthpiece_core::ModelOutputs::Phones;
+        let models = [1, 2].map(|seed| Model::seeded_with_outputs(Phones, 8, 0, seed));
+        let samples: Vec<f32> = (0..8000).map(|i| (i as f32 * 0.05).sin() * 0.3).collect();
+        let [a, b] = [&models[0], &models[1]].map(|m| posteriors(m, &samples).unwrap());
+        assert_ne!(a.probs, b.probs, "two seeds, two models");
+        let one = mean_posteriors(&models[..1], &samples).unwrap();
+        assert_eq!(one, a, "one model: its own probabilities, exactly");
+        let mean = mean_posteriors(&models, &samples).unwrap();
+        assert_eq!((mean.classes, mean.frames), (a.classes, a.frames));
+        for ((m, x), y) in mean.probs.iter().zip(&a.probs).zip(&b.probs) {
+            assert!((m - (x + y) / 2.0).abs() < 1e-6);
+        }
+        assert!(mean_posteriors(&[], &samples).is_err());
     }
 
     #[test]

@@ -11,7 +11,7 @@ use mouthpiece_core::{Fps, Model, Viseme};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{cues_to_string, CueFormat, WriteOptions};
 use mouthpiece_sync::{
-    decode_stream, load_file_model, load_phone_model, sync_file, sync_frames, sync_transcript,
+    decode_stream, load_file_model, load_phone_models, sync_file, sync_frames, sync_transcript,
     sync_transcript_with, Decoded, Dialog, SyncError, SyncOptions, Transcribed, FALLBACK_MARGIN_S,
 };
 
@@ -36,13 +36,13 @@ fn script_of(id: &str) -> Script {
 
 struct Models {
     visemes: Model,
-    phones: Model,
+    phones: Vec<Model>,
 }
 
 fn models() -> Models {
     Models {
         visemes: load_file_model(None, false).unwrap(),
-        phones: load_phone_model(None).unwrap(),
+        phones: load_phone_models(&[]).unwrap(),
     }
 }
 
@@ -57,7 +57,7 @@ fn recorded(
     let shares = RefCell::new(Vec::new());
     let dialog = Dialog {
         script,
-        phone_model: &models.phones,
+        phone_models: &models.phones,
     };
     let options = SyncOptions::default();
     let transcribed = sync_transcript_with(
@@ -117,7 +117,7 @@ fn the_audio_only_model_runs_only_around_the_stretches_that_fall_back() {
     let options = SyncOptions::default();
     let dialog = Dialog {
         script: &script_of("austen-0870"),
-        phone_model: &models.phones,
+        phone_models: &models.phones,
     };
     assert_eq!(
         sync_transcript(&models.visemes, dialog, &clip, &options).unwrap(),
@@ -193,7 +193,7 @@ fn transcript_mode_refuses_rates_that_are_not_whole() {
     let script = script_of("austen-0880");
     let dialog = Dialog {
         script: &script,
-        phone_model: &models.phones,
+        phone_models: &models.phones,
     };
     let options = SyncOptions {
         fps: Fps::ntsc(30),

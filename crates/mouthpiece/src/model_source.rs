@@ -1,7 +1,7 @@
 //! Which model a command runs: `--model FILE` (`--phone-model FILE`), or the one built into the
 //! binary ([`mouthpiece_sync::model`], which the bindings use too).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use mouthpiece_core::Model;
@@ -17,9 +17,10 @@ pub fn load_file_model(path: Option<&Path>, live: bool) -> Result<Model> {
     Ok(mouthpiece_sync::load_file_model(path, live)?)
 }
 
-/// Loads the phone model `path` (transcript mode), or the built-in one when `path` is `None`.
-pub fn load_phone_model(path: Option<&Path>) -> Result<Model> {
-    Ok(mouthpiece_sync::load_phone_model(path)?)
+/// Loads transcript mode's phone models: each of `paths`, or the built-in one when there are
+/// none.
+pub fn load_phone_models(paths: &[PathBuf]) -> Result<Vec<Model>> {
+    Ok(mouthpiece_sync::load_phone_models(paths)?)
 }
 
 /// How the model was chosen, for `info`.

@@ -21,7 +21,7 @@ use rayon::prelude::*;
 
 use crate::exit::usage;
 use crate::fps::parse_fps;
-use crate::model_source::{load_file_model, load_phone_model};
+use crate::model_source::{load_file_model, load_phone_models};
 use crate::progress::progress_bar;
 use mouthpiece::transcript;
 use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
@@ -96,9 +96,10 @@ pub struct SyncArgs {
     /// cue file.
     #[arg(long, value_name = "FILE|tsv|textgrid")]
     phones: Option<PathBuf>,
-    /// The phone model transcript mode aligns with (default: the built-in phone model).
+    /// The phone model transcript mode aligns with (default: the built-in phone model); given
+    /// more than once, the mean of the models' probabilities.
     #[arg(long, value_name = "FILE")]
-    phone_model: Option<PathBuf>,
+    phone_model: Vec<PathBuf>,
 }
 
 /// Where one input's audio comes from.
@@ -132,8 +133,8 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     let targets = plan_targets(&args, format, inputs)?;
     let jobs = plan_transcripts(&args, targets)?;
     let model = load_file_model(args.model.as_deref(), args.live_model)?;
-    let phone_model = match args.dialog.is_some() || args.dialog_auto {
-        true => Some(load_phone_model(args.phone_model.as_deref())?),
+    let phone_models = match args.dialog.is_some() || args.dialog_auto {
+        true => Some(load_phone_models(&args.phone_model)?),
         false => None,
     };
     let options = SyncOptions {
@@ -153,9 +154,9 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     let results: Vec<Result<()>> = jobs
         .par_iter()
         .map(|job| {
-            let phone_model = phone_model.as_ref();
+            let phone_models = phone_models.as_deref();
             let result =
-                sync_one(&args, format, &model, &options, job, phone_model).map(|seconds| {
+                sync_one(&args, format, &model, &options, job, phone_models).map(|seconds| {
                     audio_seconds.fetch_add((seconds * 1000.0) as usize, Ordering::Relaxed);
                 });
             progress.inc(1);
@@ -236,7 +237,7 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
              --dialog-auto)",
         ));
     }
-    if args.phone_model.is_some() && args.dialog.is_none() && !args.dialog_auto && !args.quiet {
+    if !args.phone_model.is_empty() && args.dialog.is_none() && !args.dialog_auto && !args.quiet {
         eprintln!("warning: --phone-model has no effect without --dialog or --dialog-auto");
     }
     if args.dat_preston_blair && format != CueFormat::Dat && !args.quiet {
@@ -436,7 +437,7 @@ fn sync_one(
     model: &Model,
     options: &SyncOptions,
     job: &Job,
-    phone_model: Option<&Model>,
+    phone_models: Option<&[Model]>,
 ) -> Result<f64> {
     let (source, target) = (&job.source, &job.target);
     let sound_file = match source {
@@ -447,22 +448,22 @@ fn sync_one(
             .unwrap_or_default(),
     };
     let decode = |on_block: &mut dyn FnMut(&[f32])| stream_source(source, on_block);
-    let synced = match (phone_model, &job.script) {
-        (Some(phone_model), Some(script)) => {
+    let synced = match (phone_models, &job.script) {
+        (Some(phone_models), Some(script)) => {
             let decoded = complete(decode_stream(options, sound_file, decode))?;
             print_warnings(args, &decoded.audio.warnings);
             let scripts = (script.as_path(), job.phones.as_ref());
-            let models = (model, phone_model);
+            let models = (model, phone_models);
             let track = transcribe(args, models, scripts, source, &decoded, options)?;
             Synced {
                 track,
                 audio: decoded.audio,
             }
         }
-        (phone_model, _) => {
+        (phone_models, _) => {
             let synced = complete(sync_stream(model, options, sound_file, decode))?;
             print_warnings(args, &synced.audio.warnings);
-            if phone_model.is_some() && !args.quiet {
+            if phone_models.is_some() && !args.quiet {
                 let script = source_script(source).unwrap_or_default();
                 eprintln!(
                     "warning: {}",
@@ -650,7 +651,7 @@ fn print_warnings(args: &SyncArgs, warnings: &[String]) {
 /// writes the phones if asked, and returns the track.
 fn transcribe(
     args: &SyncArgs,
-    (model, phone_model): (&Model, &Model),
+    (model, phone_models): (&Model, &[Model]),
     (script_path, phones): (&Path, Option<&(PathBuf, PhoneFormat)>),
     source: &Source,
     decoded: &Decoded,
@@ -659,7 +660,7 @@ fn transcribe(
     let script = read_script(script_path)?;
     let dialog = Dialog {
         script: &script,
-        phone_model,
+        phone_models,
     };
     let transcribed = sync_transcript(model, dialog, decoded, options)?;
     let alignment = &transcribed.alignment;

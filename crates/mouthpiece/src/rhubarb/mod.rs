@@ -21,7 +21,7 @@ use std::process::ExitCode;
 use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
-use crate::model_source::{load_file_model, load_phone_model};
+use crate::model_source::{load_file_model, load_phone_models};
 use mouthpiece_sync::{read_script, Dialog};
 
 /// The Rhubarb release whose command line this answers.
@@ -132,10 +132,13 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
         Some(path) => Some(read_script(path).map_err(|e| processing(format!("{e:#}")))?),
         None => None,
     };
-    let phone_model_path = std::env::var_os(PHONE_MODEL_VARIABLE).map(PathBuf::from);
-    let phone_model = match &script {
-        Some(_) => match load_phone_model(phone_model_path.as_deref()) {
-            Ok(model) => Some(model),
+    let phone_model_paths: Vec<PathBuf> = std::env::var_os(PHONE_MODEL_VARIABLE)
+        .map(PathBuf::from)
+        .into_iter()
+        .collect();
+    let phone_models = match &script {
+        Some(_) => match load_phone_models(&phone_model_paths) {
+            Ok(models) => Some(models),
             // A client that passes a script must still get its mouths.
             Err(e) => {
                 log.warn(format!(
@@ -146,12 +149,12 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
         },
         None => None,
     };
-    let dialog = phone_model
-        .as_ref()
+    let dialog = phone_models
+        .as_deref()
         .zip(script.as_ref())
-        .map(|(phone_model, script)| Dialog {
+        .map(|(phone_models, script)| Dialog {
             script,
-            phone_model,
+            phone_models,
         });
     log.info("Starting animation.");
     let bytes = animate::animate(settings, target, &model, dialog, log).map_err(&processing)?;
