@@ -233,6 +233,39 @@ fn another_files_script_gives_the_audio_only_cues_with_a_warning() {
 }
 
 #[test]
+fn phone_models_given_twice_are_averaged_and_each_is_checked() {
+    let clip = librivox("austen-0880.flac");
+    let script = librivox("austen-0880.txt");
+    let sync = ["sync", arg(&clip), "--dialog", arg(&script)];
+    let Some(builtin) = with_builtin_phone_model(&sync) else {
+        return;
+    };
+    assert!(builtin.status.success(), "{}", stderr(&builtin));
+    // The built-in phone model's file twice: the mean of a model with itself is the model.
+    let phones = fixtures().join("../models/phones.safetensors");
+    let twice = run(&[&sync[..], &["--phone-model", arg(&phones)].repeat(2)].concat());
+    assert!(twice.status.success(), "{}", stderr(&twice));
+    assert_eq!(twice.stdout, builtin.stdout);
+    let visemes = fixtures().join("../models/default.safetensors");
+    let mixed = run(&[
+        &sync[..],
+        &[
+            "--phone-model",
+            arg(&phones),
+            "--phone-model",
+            arg(&visemes),
+        ],
+    ]
+    .concat());
+    assert_eq!(mixed.status.code(), Some(1));
+    assert!(
+        stderr(&mixed).contains("default.safetensors is not a phone model"),
+        "{}",
+        stderr(&mixed)
+    );
+}
+
+#[test]
 fn dialog_auto_finds_scripts_beside_the_audio_and_names_the_missing() {
     let tmp = tempfile::tempdir().unwrap();
     let corpus = tmp.path().join("corpus");
