@@ -25,7 +25,7 @@ pub mod rng;
 pub mod room;
 pub mod speed;
 
-pub use augment::{AugmentSpec, Draw};
+pub use augment::{AugmentSpec, Draw, NoiseDraw};
 pub use condition::Condition;
 pub use error::PerturbError;
 pub use noise::BabblePool;

@@ -4,7 +4,11 @@
 //! An entry's key is the SHA-256 of the audio file's bytes, the feature configuration's JSON, the
 //! number of trailing silence frames, and a *fingerprint of the feature code*: the features of a
 //! fixed synthetic signal computed by this build. A change to the engine's feature code or
-//! configuration therefore misses the cache instead of serving stale features. Entries are
+//! configuration therefore misses the cache instead of serving stale features. A perturbed
+//! copy's key adds the perturbation code's fingerprint (fixed draws applied to the same signal)
+//! and, for babble, the recordings the babble is mixed from: a copy's features depend on them
+//! too, and a run must not learn from copies another build or another training set made.
+//! Entries are
 //! written to a temporary file and renamed, so a crash never leaves a half-written entry in
 //! place.
 
@@ -12,6 +16,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::features::{extract_features, synth, FeatureConfig, FeatureMatrix};
+use mouthpiece_perturb::{BabblePool, Draw, NoiseDraw};
 use sha2::{Digest, Sha256};
 
 /// Bumped when the entry layout or the meaning of a key changes.
@@ -24,6 +29,8 @@ pub struct FeatureCache {
     dir: PathBuf,
     /// Hash state of everything in the key except the audio bytes.
     prefix: Sha256,
+    /// The same with the perturbation code's fingerprint: the keys of perturbed copies.
+    variant_prefix: Sha256,
 }
 
 impl FeatureCache {
@@ -36,9 +43,12 @@ impl FeatureCache {
         prefix.update(serde_json::to_vec(config).expect("feature config serialises"));
         prefix.update((tail_frames as u64).to_le_bytes());
         prefix.update(code_fingerprint(config));
+        let mut variant_prefix = prefix.clone();
+        variant_prefix.update(perturb_fingerprint(config.sample_rate));
         Ok(FeatureCache {
             dir: dir.to_path_buf(),
             prefix,
+            variant_prefix,
         })
     }
 
@@ -54,13 +64,16 @@ impl FeatureCache {
         hex(&h.finalize())
     }
 
-    /// The key of the features of a perturbed copy of an audio file: the file's bytes and the
-    /// exact name of the perturbation.
-    pub fn key_variant(&self, audio_bytes: &[u8], variant: &str) -> String {
-        let mut h = self.prefix.clone();
+    /// The key of the features of a perturbed copy of an audio file: the file's bytes, the
+    /// exact name of the perturbation and `mixed_from`, what else the copy is made of (the
+    /// babble recordings' fingerprint; empty for a copy of its recording alone).
+    pub fn key_variant(&self, audio_bytes: &[u8], variant: &str, mixed_from: &[u8]) -> String {
+        let mut h = self.variant_prefix.clone();
         h.update(audio_bytes);
         h.update(b"\0variant\0");
         h.update(variant.as_bytes());
+        h.update(b"\0mixed from\0");
+        h.update(mixed_from);
         hex(&h.finalize())
     }
 
@@ -93,6 +106,35 @@ fn code_fingerprint(config: &FeatureConfig) -> [u8; 32] {
     if let Ok(m) = extract_features(config, &probe) {
         for v in &m.data {
             h.update(v.to_le_bytes());
+        }
+    }
+    h.finalize().into()
+}
+
+/// Fixed draws of every perturbation applied to a fixed synthetic signal (babble from two
+/// others), hashed: changes whenever the perturbation code does.
+fn perturb_fingerprint(sample_rate: u32) -> [u8; 32] {
+    let probe = synth::speech_like(sample_rate, 0.3, 7);
+    let pool = BabblePool::new(vec![
+        probe.clone(),
+        synth::speech_like(sample_rate, 0.3, 8),
+        synth::speech_like(sample_rate, 0.3, 9),
+    ]);
+    let mut h = Sha256::new();
+    for babble in [false, true] {
+        let draw = Draw {
+            speed: 1.05,
+            vtlp: 1.0,
+            noise: Some(NoiseDraw {
+                babble,
+                snr_db: 10.0,
+            }),
+            rt60_s: Some(0.3),
+            phone: true,
+            seed: 11,
+        };
+        if let Ok(y) = draw.apply(&probe, &pool, Some(0)) {
+            y.iter().for_each(|v| h.update(v.to_le_bytes()));
         }
     }
     h.finalize().into()
@@ -156,10 +198,14 @@ mod tests {
         cache.put(&key, &m).unwrap();
         assert_eq!(cache.get(&key), Some(m));
         assert_ne!(cache.key(b"audio2"), key);
-        assert_ne!(cache.key_variant(b"audio", "speed 1.1"), key);
+        assert_ne!(cache.key_variant(b"audio", "speed 1.1", b""), key);
         assert_ne!(
-            cache.key_variant(b"audio", "speed 1.1"),
-            cache.key_variant(b"audio", "speed 0.9")
+            cache.key_variant(b"audio", "speed 1.1", b""),
+            cache.key_variant(b"audio", "speed 0.9", b"")
+        );
+        assert_ne!(
+            cache.key_variant(b"audio", "babble 20 dB", b"pool 1"),
+            cache.key_variant(b"audio", "babble 20 dB", b"pool 2")
         );
         let other_tail = FeatureCache::new(&dir, &config, 31).unwrap();
         assert_ne!(other_tail.key(b"audio"), key);

@@ -13,6 +13,7 @@ use mouthpiece_core::features::VocalTractWarp;
 use mouthpiece_io::corpus::Corpus;
 use mouthpiece_perturb::{AugmentSpec, BabblePool, Draw, Rng};
 use rayon::prelude::*;
+use sha2::{Digest, Sha256};
 
 use crate::batch::Segment;
 use crate::dataset::{decode_samples, warped_features_with_tail, Dataset, LoadOptions, Utterance};
@@ -48,11 +49,12 @@ pub fn add_copies(
         })
         .collect();
     let sources = Sources::read(data, corpus)?;
+    let babble_sources = sources.fingerprint();
     let keys: Vec<Option<String>> = plan
         .iter()
         .map(|(j, _, d)| {
             opts.cache
-                .map(|c| c.key_variant(&sources.bytes[*j], &d.id()))
+                .map(|c| c.key_variant(&sources.bytes[*j], &d.id(), mixed_from(d, &babble_sources)))
         })
         .collect();
     let cached: Vec<Option<_>> = plan
@@ -132,6 +134,15 @@ impl Sources {
         Ok(Sources { bytes, items })
     }
 
+    /// The recordings' bytes in order, hashed: what babble is mixed from.
+    fn fingerprint(&self) -> [u8; 32] {
+        let mut h = Sha256::new();
+        for bytes in &self.bytes {
+            h.update(Sha256::digest(bytes));
+        }
+        h.finalize().into()
+    }
+
     /// Every recording decoded: the babble pool, whose recording j is utterance j's audio.
     fn decode(&self, corpus: &Corpus, opts: &LoadOptions<'_>) -> Result<BabblePool, LoadError> {
         let signals = self
@@ -143,6 +154,14 @@ impl Sources {
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(BabblePool::new(signals))
+    }
+}
+
+/// What a copy is made of besides its own recording: the babble pool's recordings for babble.
+fn mixed_from<'a>(draw: &Draw, babble_sources: &'a [u8; 32]) -> &'a [u8] {
+    match draw.noise.is_some_and(|n| n.babble) {
+        true => babble_sources,
+        false => &[],
     }
 }
 
