@@ -36,7 +36,7 @@ const STEP_SAMPLES: u64 = 160;
 pub struct Dialog<'a> {
     /// The script, parsed ([`read_script`], [`script_from_utf8`] or [`Script::parse`]).
     pub script: &'a Script,
-    /// One phone model or several ([`crate::load_phone_model`]): the aligner reads the mean of
+    /// One phone model or several ([`crate::load_phone_models`]): the aligner reads the mean of
     /// their probabilities.
     pub phone_models: &'a [Model],
 }
