@@ -316,11 +316,14 @@ fn prepare_data(
     teachers: &Teachers,
     observer: &mut dyn Observer,
 ) -> Result<Prepared> {
-    let (mut train, train_summary, mut val, val_summary) = load_data(job, features, observer)?;
+    // Loading and labelling are embarrassingly parallel and their results do not depend on the
+    // thread count: every core, whatever the training's (which RAYON_NUM_THREADS holds).
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(cores).build()?;
+    let (mut train, train_summary, mut val, val_summary) =
+        load_data(job, features, &pool, observer)?;
     if teachers.count() > 0 {
-        rayon::ThreadPoolBuilder::new()
-            .build()?
-            .install(|| teachers.label(&mut train));
+        pool.install(|| teachers.label(&mut train));
         observer.info(&format!(
             "soft targets: {} teacher model(s) labelled the {} training recordings and copies",
             teachers.count(),
@@ -404,6 +407,7 @@ fn initial_state(
 fn load_data(
     job: &TrainJob,
     features: &FeatureConfig,
+    pool: &rayon::ThreadPool,
     observer: &mut dyn Observer,
 ) -> Result<(Dataset, DataSummary, Dataset, DataSummary)> {
     let (train_corpus, val_corpus) = select_items(job)?;
@@ -422,8 +426,6 @@ fn load_data(
         cache: cache.as_ref(),
         aux_phones: job.recipe.aux_classes() > 0,
     };
-    // Loading is embarrassingly parallel: use every core whatever the training thread count.
-    let pool = rayon::ThreadPoolBuilder::new().build()?;
     let (mut train_set, train_summary) = pool.install(|| load_corpus(&train_corpus, &opts));
     let (val_set, val_summary) = pool.install(|| load_corpus(&val_corpus, &opts));
     if let Some(spec) = &job.recipe.augment {
