@@ -8,9 +8,8 @@
 //! copy's key adds the perturbation code's fingerprint (fixed draws applied to the same signal)
 //! and, for babble, the recordings the babble is mixed from: a copy's features depend on them
 //! too, and a run must not learn from copies another build or another training set made.
-//! Entries are
-//! written to a temporary file and renamed, so a crash never leaves a half-written entry in
-//! place.
+//! Entries are written to a temporary file and renamed, so a crash never leaves a half-written
+//! entry in place.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -49,12 +49,17 @@ pub fn add_copies(
         })
         .collect();
     let sources = Sources::read(data, corpus)?;
-    let babble_sources = sources.fingerprint();
+    // Hashed only for the cache's keys.
+    let babble_sources = opts
+        .cache
+        .map(|_| sources.fingerprint())
+        .unwrap_or_default();
     let keys: Vec<Option<String>> = plan
         .iter()
         .map(|(j, _, d)| {
+            let mixed = mixed_from(d, &babble_sources);
             opts.cache
-                .map(|c| c.key_variant(&sources.bytes[*j], &d.id(), mixed_from(d, &babble_sources)))
+                .map(|c| c.key_variant(&sources.bytes[*j], &d.id(), mixed))
         })
         .collect();
     let cached: Vec<Option<_>> = plan
