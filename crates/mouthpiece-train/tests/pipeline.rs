@@ -144,6 +144,60 @@ fn cached_features_give_the_same_model() {
     assert_eq!(plain, warm);
 }
 
+/// Lines the run reports, kept.
+struct Lines(Vec<String>);
+impl mouthpiece_train::trainer::Observer for Lines {
+    fn info(&mut self, line: &str) {
+        self.0.push(line.to_string());
+    }
+}
+
+/// A run's weights do not depend on what the cache holds: a cache filled by a run on more
+/// recordings (other babble) serves its clean features and the copies made of one recording
+/// alone, but not its babble copies.
+#[test]
+fn a_cache_filled_by_another_training_set_gives_the_same_model() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    let corpus_of = |name: &str, stems: &[&str]| {
+        let dir = fx.dir.path().join(name).join("spk");
+        std::fs::create_dir_all(&dir).unwrap();
+        for stem in stems {
+            for ext in ["flac", "TextGrid"] {
+                let file = format!("{stem}.{ext}");
+                std::fs::copy(fx.corpus.join(&file), dir.join(&file)).unwrap();
+            }
+        }
+        dir
+    };
+    let job_on = |corpus: &Path, name: &str, cache: Option<PathBuf>| {
+        let mut j = job(corpus, fx.model_path(name), 1);
+        j.recipe.augment = mouthpiece_perturb::AugmentSpec::parse("noise,copies=8").unwrap();
+        j.cache = cache;
+        j
+    };
+    let cache = fx.dir.path().join("cache");
+    let more = corpus_of(
+        "more",
+        &["austen-0870", "austen-0880", "austen-0890", "austen-0920"],
+    );
+    let fewer = corpus_of("fewer", &["austen-0870", "austen-0880", "austen-0890"]);
+    train(&job_on(&more, "more", Some(cache.clone())));
+    let mut lines = Lines(Vec::new());
+    run(&job_on(&fewer, "warm", Some(cache)), &mut lines).unwrap();
+    let warm = std::fs::read(fx.model_path("warm")).unwrap();
+    let (_, uncached) = train(&job_on(&fewer, "uncached", None));
+    assert_eq!(warm, uncached);
+    let copies = lines
+        .0
+        .iter()
+        .find(|l| l.starts_with("augmentation:"))
+        .unwrap();
+    assert!(!copies.contains("(0 from the feature cache)"), "{copies}");
+    assert!(!copies.contains("(24 from the feature cache)"), "{copies}");
+}
+
 #[test]
 fn bad_files_are_rejected_by_name_and_the_rest_train() {
     let Some(fx) = setup() else {
