@@ -30,7 +30,12 @@ impl Fixture {
     /// A corpus in the scratch folder (returned: its speaker folder `spk`) with these clips and
     /// their TextGrids.
     fn corpus_of(&self, stems: &[&str]) -> PathBuf {
-        let corpus = self.dir.path().join("corpus/spk");
+        self.corpus_in("corpus", stems)
+    }
+
+    /// [`Fixture::corpus_of`] in the scratch folder's `name/`, for a second corpus beside it.
+    fn corpus_in(&self, name: &str, stems: &[&str]) -> PathBuf {
+        let corpus = self.dir.path().join(name).join("spk");
         std::fs::create_dir_all(&corpus).unwrap();
         for stem in stems {
             for ext in ["flac", "TextGrid"] {
@@ -160,17 +165,6 @@ fn a_cache_filled_by_another_training_set_gives_the_same_model() {
     let Some(fx) = setup() else {
         return;
     };
-    let corpus_of = |name: &str, stems: &[&str]| {
-        let dir = fx.dir.path().join(name).join("spk");
-        std::fs::create_dir_all(&dir).unwrap();
-        for stem in stems {
-            for ext in ["flac", "TextGrid"] {
-                let file = format!("{stem}.{ext}");
-                std::fs::copy(fx.corpus.join(&file), dir.join(&file)).unwrap();
-            }
-        }
-        dir
-    };
     let job_on = |corpus: &Path, name: &str, cache: Option<PathBuf>| {
         let mut j = job(corpus, fx.model_path(name), 1);
         j.recipe.augment = mouthpiece_perturb::AugmentSpec::parse("noise,copies=8").unwrap();
@@ -178,11 +172,11 @@ fn a_cache_filled_by_another_training_set_gives_the_same_model() {
         j
     };
     let cache = fx.dir.path().join("cache");
-    let more = corpus_of(
+    let more = fx.corpus_in(
         "more",
         &["austen-0870", "austen-0880", "austen-0890", "austen-0920"],
     );
-    let fewer = corpus_of("fewer", &["austen-0870", "austen-0880", "austen-0890"]);
+    let fewer = fx.corpus_in("fewer", &["austen-0870", "austen-0880", "austen-0890"]);
     train(&job_on(&more, "more", Some(cache.clone())));
     let mut lines = Lines(Vec::new());
     run(&job_on(&fewer, "warm", Some(cache)), &mut lines).unwrap();
