@@ -44,7 +44,8 @@ pub struct AlignConfig {
     /// The shortest a phone may be, in model steps (3 = 30 ms).
     pub min_phone_steps: usize,
     /// A word or pause is credible when its aligned phones are, on average per step, at most
-    /// this far (natural log) below the free phone loop's best path. On the dev speakers
+    /// this far (natural log) below the free phone loop's best path, counting only the steps
+    /// where the two would show different visemes (`credibility::deficits`). On the dev speakers
     /// (docs/transcript.md) 2.5 kept 0.5 points more frames of the own scripts on the reference
     /// than 2 and refused as much of the wrong ones; 3 kept 0.3 more again, but with
     /// posteriors a third of whose steps are confused (`tests/vcc_oracle.rs`, a stand-in for a
@@ -52,6 +53,11 @@ pub struct AlignConfig {
     pub max_deficit: f32,
     /// Below this share of credible speech the whole file is animated from the audio alone.
     pub min_credible_share: f64,
+    /// The bound a unit must keep to count as credible in that share. Stricter than
+    /// `max_deficit`: another sentence's script has short words that fit by chance, and with
+    /// deficits counted only where the mouths differ, a share at 2.5 let 12 of the oracle
+    /// test's 108 wrong scripts through with a third of the steps confused (`tests/vcc_oracle.rs`).
+    pub share_max_deficit: f32,
     /// How far (seconds) the search follows a path off a constant speaking rate in long files.
     pub band_s: f64,
     /// The power of the prior each posterior is divided by (0: the posteriors as they are, 1:
@@ -67,6 +73,7 @@ impl Default for AlignConfig {
             min_phone_steps: 3,
             max_deficit: 2.5,
             min_credible_share: 0.5,
+            share_max_deficit: 2.0,
             band_s: 30.0,
             prior_scale: 0.7,
         }
