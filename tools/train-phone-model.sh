@@ -8,19 +8,21 @@
 # (40 classes: silence + CMUdict's 39 phones, from the TextGrids' phones tiers); it classifies
 # 75.9% of the validation steps where the unidirectional model with a 12-step shift managed 69.2%.
 #
-#   tools/train-phone-model.sh          seed 1, as above (the built-in model)
-#   tools/train-phone-model.sh taught   seeds 1 and 2, then seed 3 taught by both (knowledge
+#   tools/train-phone-model.sh          seeds 1 and 2, then seed 3 taught by both (knowledge
 #                                       distillation: half of each target is their mean), each
 #                                       step on the train split and then on every speaker; the
-#                                       taught model is the one written to models/
-# (docs/transcript.md, "Phone-model seeds, ensembles and a taught phone model").
+#                                       taught model is the built-in one, written to models/
+#   tools/train-phone-model.sh single   seed 1 alone, written to models/ (the built-in model
+#                                       until 2026-12-18)
+# (docs/transcript.md, "Phone-model seeds, ensembles and a taught phone model"). The steps are
+# independent but for the taught one's teachers: run by hand, the two seeds may train at once.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-mode=${1:-single}
+mode=${1:-taught}
 case $mode in
   single | taught) ;;
-  *) echo "usage: $0 [taught]" >&2; exit 2 ;;
+  *) echo "usage: $0 [single|taught]" >&2; exit 2 ;;
 esac
 # shellcheck source=tools/training-env.sh
 source tools/training-env.sh target/phone-model
