@@ -43,7 +43,9 @@ pub fn deficits(log_probs: &[f32], aligned: &[u8], free: &[u8], n: usize) -> Vec
 fn visemes() -> [usize; PHONE_CLASSES.len()] {
     std::array::from_fn(|c| match PHONE_CLASSES[c] {
         "HH" => usize::MAX,
-        phone => phone_viseme(phone).map_or(usize::MAX - 1, |v| v.index()),
+        phone => phone_viseme(phone)
+            .expect("every phone class has a viseme")
+            .index(),
     })
 }
 

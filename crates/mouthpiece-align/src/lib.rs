@@ -49,7 +49,9 @@ pub struct AlignConfig {
     /// (docs/transcript.md) 2.5 kept 0.5 points more frames of the own scripts on the reference
     /// than 2 and refused as much of the wrong ones; 3 kept 0.3 more again, but with
     /// posteriors a third of whose steps are confused (`tests/vcc_oracle.rs`, a stand-in for a
-    /// voice the phone model knows less well) wrong scripts then cost more than a point.
+    /// voice the phone model knows less well) wrong scripts then cost more than a point. With
+    /// deficits counted by mouths, any bound above 2.5 (also one that grows for short words)
+    /// keeps a word the speaker did not say in the fixture test (`tests/align.rs`, "banana").
     pub max_deficit: f32,
     /// Below this share of credible speech the whole file is animated from the audio alone.
     pub min_credible_share: f64,
