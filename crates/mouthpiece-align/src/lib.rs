@@ -203,10 +203,54 @@ pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignCo
     alignment
 }
 
-/// Each step's phone on the free phone loop's best path.
-fn free_loop_classes(log_probs: &[f32], steps: usize, min_phone_steps: usize) -> Option<Vec<u8>> {
+/// The phones the audio sounds like, with no script: the free phone loop's best path (any
+/// phone after any other, each at least `config.min_phone_steps` long), the path a script's is
+/// judged against. No words; empty when there are fewer steps than one phone's minimum.
+/// What `mouthpiece label` writes as pseudo-labels for training on unlabelled voices.
+pub fn recognise(posteriors: &PhonePosteriors<'_>, config: &AlignConfig) -> Alignment {
+    let log_probs = posteriors.log_probs();
+    let steps = posteriors.steps();
+    let phones = match free_loop_path(&log_probs, steps, config.min_phone_steps) {
+        Some((free_loop, path)) => {
+            let classes: Vec<u8> = path
+                .iter()
+                .map(|&s| free_loop.states[s as usize].class)
+                .collect();
+            let segments: Vec<u32> = path
+                .iter()
+                .map(|&s| free_loop.states[s as usize].segment)
+                .collect();
+            phone_runs(
+                &free_loop,
+                &segments,
+                &classes,
+                &log_probs,
+                posteriors.step_s(),
+            )
+        }
+        None => Vec::new(),
+    };
+    Alignment {
+        phones,
+        duration: steps as f64 * posteriors.step_s(),
+        ..Alignment::default()
+    }
+}
+
+/// The free phone loop and the states of its best path through `log_probs`.
+fn free_loop_path(
+    log_probs: &[f32],
+    steps: usize,
+    min_phone_steps: usize,
+) -> Option<(graph::Graph, Vec<u32>)> {
     let free_loop = graph::Graph::phone_loop(PHONE_CLASSES.len(), min_phone_steps);
     let path = viterbi::best_path(&free_loop, log_probs, PHONE_CLASSES.len(), steps)?;
+    Some((free_loop, path))
+}
+
+/// Each step's phone on the free phone loop's best path.
+fn free_loop_classes(log_probs: &[f32], steps: usize, min_phone_steps: usize) -> Option<Vec<u8>> {
+    let (free_loop, path) = free_loop_path(log_probs, steps, min_phone_steps)?;
     Some(
         path.iter()
             .map(|&s| free_loop.states[s as usize].class)

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mouthpiece_align::{align, AlignConfig, Alignment, Note, PhonePosteriors, Script};
+use mouthpiece_align::{align, recognise, AlignConfig, Alignment, Note, PhonePosteriors, Script};
 use mouthpiece_core::animator::PhoneInterval;
 use mouthpiece_core::phones::{phone_class, PHONE_CLASSES};
 use mouthpiece_core::Viseme;
@@ -114,6 +114,40 @@ fn the_right_script_finds_the_known_phone_times() {
             reference.frames.len()
         );
     }
+}
+
+#[test]
+fn without_a_script_the_phones_are_read_from_the_posteriors() {
+    let truth = truth("austen-0870");
+    let probs = oracle(&truth);
+    let posteriors = PhonePosteriors::new(PHONE_CLASSES.len(), STEP_MS, &probs).unwrap();
+    let a = recognise(&posteriors, &AlignConfig::default());
+    assert!(a.words.is_empty() && a.fallback.is_empty());
+    assert_eq!(a.duration, posteriors.steps() as f64 * posteriors.step_s());
+    assert_eq!(a.phones[0].start, 0.0);
+    assert_eq!(a.phones.last().unwrap().end, a.duration);
+    for pair in a.phones.windows(2) {
+        assert_eq!(pair[0].end, pair[1].start);
+        assert_ne!(pair[0].phone, pair[1].phone, "one phone is one run");
+    }
+    // Every step's phone is the truth's (phones shorter than the 30 ms minimum aside).
+    let n = PHONE_CLASSES.len();
+    let wrong = (0..posteriors.steps())
+        .filter(|&t| {
+            let centre = (t as f64 + 0.5) * STEP_MS / 1000.0;
+            let mine = a.phones.iter().find(|p| p.end > centre).unwrap();
+            probs[t * n + phone_class(mine.phone).unwrap()] != 0.8
+        })
+        .count();
+    assert!(
+        wrong * 50 <= posteriors.steps(),
+        "{wrong} of {} steps",
+        posteriors.steps()
+    );
+    let too_short = PhonePosteriors::new(n, STEP_MS, &probs[..2 * n]).unwrap();
+    assert!(recognise(&too_short, &AlignConfig::default())
+        .phones
+        .is_empty());
 }
 
 #[test]

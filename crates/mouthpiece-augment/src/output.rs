@@ -174,7 +174,9 @@ fn replace_file(path: &Path, bytes: &[u8], force: bool) -> std::io::Result<()> {
     f.write_all(bytes)
 }
 
-fn link_audio(link: &Path, target: &Path, force: bool) -> std::io::Result<()> {
+/// Links `link` to the audio at `target` (a copy where there are no symbolic links),
+/// replacing what is there only with `force`.
+pub fn link_audio(link: &Path, target: &Path, force: bool) -> std::io::Result<()> {
     let absolute = std::fs::canonicalize(target)?;
     if force && std::fs::symlink_metadata(link).is_ok() {
         std::fs::remove_file(link)?;

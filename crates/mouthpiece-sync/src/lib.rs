@@ -26,6 +26,6 @@ pub use pipeline::{
     sync_file, sync_frames, sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
 };
 pub use transcript::{
-    read_script, script_from_utf8, sync_transcript, sync_transcript_with, warnings, Dialog,
-    Transcribed, FALLBACK_MARGIN_S,
+    read_script, recognise_phones, script_from_utf8, sync_transcript, sync_transcript_with,
+    warnings, Dialog, Transcribed, FALLBACK_MARGIN_S,
 };

@@ -11,7 +11,7 @@
 use std::ops::Range;
 use std::path::Path;
 
-use mouthpiece_align::{align, AlignConfig, Alignment, PhonePosteriors, Script};
+use mouthpiece_align::{align, recognise, AlignConfig, Alignment, PhonePosteriors, Script};
 use mouthpiece_core::posteriors::{posteriors, Posteriors};
 use mouthpiece_core::{Model, Viseme};
 use mouthpiece_io::audio::TARGET_RATE;
@@ -120,14 +120,33 @@ pub fn sync_transcript_with(
 
 /// Aligns the script to the decoded audio through the phone model.
 fn align_samples(dialog: Dialog<'_>, decoded: &Decoded) -> Result<Alignment, SyncError> {
+    with_posteriors(dialog.phone_models, decoded, |posteriors| {
+        align(dialog.script, posteriors, &AlignConfig::default())
+    })
+}
+
+/// The phones the phone models hear in the decoded audio, with no script
+/// ([`mouthpiece_align::recognise`]): what `mouthpiece label` writes.
+pub fn recognise_phones(phone_models: &[Model], decoded: &Decoded) -> Result<Alignment, SyncError> {
+    with_posteriors(phone_models, decoded, |posteriors| {
+        recognise(posteriors, &AlignConfig::default())
+    })
+}
+
+/// Runs `then` on the mean phone posteriors of the decoded audio.
+fn with_posteriors(
+    phone_models: &[Model],
+    decoded: &Decoded,
+    then: impl FnOnce(&PhonePosteriors<'_>) -> Alignment,
+) -> Result<Alignment, SyncError> {
     let unusable = |detail: String| SyncError::PhoneModel {
         audio: decoded.sound_file.clone(),
         detail,
     };
-    let p = mean_posteriors(dialog.phone_models, &decoded.samples).map_err(unusable)?;
+    let p = mean_posteriors(phone_models, &decoded.samples).map_err(unusable)?;
     let posteriors = PhonePosteriors::new(p.classes, p.step_ms, &p.probs)
         .map_err(|e| unusable(e.to_string()))?;
-    Ok(align(dialog.script, &posteriors, &AlignConfig::default()))
+    Ok(then(&posteriors))
 }
 
 /// The mean of the phone models' probabilities for every step of `samples`.

@@ -40,6 +40,8 @@ enum Command {
     Train(commands::train::TrainArgs),
     /// Carry reference viseme tracks onto other recordings of the same sentence (DTW).
     Augment(commands::augment::AugmentArgs),
+    /// Label unlabelled recordings with the phones a phone model reads in them (for training).
+    Label(commands::label::LabelArgs),
     /// Draw a line or bar chart (PNG) from a TSV of series, x, y and optional error bars.
     Plot(commands::plot::PlotArgs),
     /// Answer Rhubarb Lip Sync 1.14's command line, as the `rhubarb` executable does.
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::View(args) => commands::view::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Augment(args) => commands::augment::run(args),
+        Command::Label(args) => commands::label::run(args),
         Command::Plot(args) => commands::plot::run(args),
         Command::Rhubarb(args) => commands::rhubarb::run(args),
     };

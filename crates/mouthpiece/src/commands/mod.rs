@@ -2,6 +2,7 @@ pub mod augment;
 pub mod devices;
 pub mod eval;
 pub mod info;
+pub mod label;
 pub mod live;
 pub mod plot;
 pub mod rhubarb;

@@ -104,16 +104,16 @@ pub struct SyncArgs {
 
 /// Where one input's audio comes from.
 #[derive(Clone)]
-enum Source {
+pub(crate) enum Source {
     Stdin,
     File(PathBuf),
 }
 
 /// One input: its audio and its output path below an output folder, without the extension
 /// (its stem, or its path below the folder given as input).
-struct Input {
-    source: Source,
-    relative: PathBuf,
+pub(crate) struct Input {
+    pub(crate) source: Source,
+    pub(crate) relative: PathBuf,
 }
 
 /// Where one input's cues go.
@@ -250,7 +250,7 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
 }
 
 /// The inputs, folders replaced by the audio files below them (sorted, so runs are repeatable).
-fn expand_inputs(given: &[PathBuf]) -> Result<Vec<Input>> {
+pub(crate) fn expand_inputs(given: &[PathBuf]) -> Result<Vec<Input>> {
     if given.iter().any(|p| p.as_os_str() == STDIN_NAME) {
         if given.len() > 1 {
             return Err(usage(
