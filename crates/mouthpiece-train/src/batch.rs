@@ -88,7 +88,8 @@ pub struct TargetMix {
     /// ε: 1 − ε on the reference class, ε spread evenly over all classes.
     pub label_smoothing: f32,
     /// α: the row's target is (1 − α) × the above + α × its utterance's soft targets (the
-    /// teachers' probabilities), where it has them.
+    /// teachers' probabilities), where it has them; 1 for unlabelled utterances
+    /// ([`crate::dataset::Utterance::taught_only`]), whose labels are the teachers' too.
     pub distill: f32,
 }
 
@@ -113,7 +114,7 @@ pub fn build_batch(
     let mut inputs = vec![0.0f32; steps * b * width];
     let mut targets = vec![-1i16; steps * b];
     let mut phones = vec![-1i16; steps * b];
-    let mut soft: Vec<Option<&[f32]>> = vec![None; steps * b];
+    let mut soft: Vec<Option<(&[f32], f32)>> = vec![None; steps * b];
     for (col, &m) in members.iter().enumerate() {
         let seg = segs[m];
         let u = &data.utterances[seg.utt];
@@ -127,7 +128,11 @@ pub fn build_batch(
                 if let Some(&p) = u.phones.get(step) {
                     phones[row] = i16::from(p);
                 }
-                soft[row] = u.soft.get(step * classes..(step + 1) * classes);
+                let alpha = if u.taught_only { 1.0 } else { mix.distill };
+                soft[row] = u
+                    .soft
+                    .get(step * classes..(step + 1) * classes)
+                    .map(|s| (s, alpha));
             }
         }
     }
@@ -135,9 +140,7 @@ pub fn build_batch(
         row[f] = 1.0;
     }
     let (mut weights, scored) = target_weights(&targets, classes, mix.label_smoothing);
-    if mix.distill > 0.0 {
-        mix_in_soft_targets(&mut weights, &soft, mix.distill, scored);
-    }
+    mix_in_soft_targets(&mut weights, &soft, scored);
     let aux_weights = match aux_classes {
         0 => None,
         a => Some(Tensor::from_vec(
@@ -175,14 +178,14 @@ fn target_weights(targets: &[i16], classes: usize, smoothing: f32) -> (Vec<f32>,
     (weights, scored)
 }
 
-/// Blends each row of `weights` that has soft targets: (1 − α) × the row + α × its soft
-/// targets at the row's weight 1/n.
-fn mix_in_soft_targets(weights: &mut [f32], soft: &[Option<&[f32]>], alpha: f32, scored: usize) {
-    let w = alpha / scored.max(1) as f32;
+/// Blends each row of `weights` that has soft targets and a share α > 0 of them: (1 − α) × the
+/// row + α × its soft targets at the row's weight 1/n.
+fn mix_in_soft_targets(weights: &mut [f32], soft: &[Option<(&[f32], f32)>], scored: usize) {
     let classes = weights.len() / soft.len().max(1);
     for (row, soft) in weights.chunks_exact_mut(classes).zip(soft) {
-        if let Some(soft) = soft {
-            for (x, p) in row.iter_mut().zip(*soft) {
+        if let Some((soft, alpha)) = soft.filter(|(_, alpha)| *alpha > 0.0) {
+            let w = alpha / scored.max(1) as f32;
+            for (x, p) in row.iter_mut().zip(soft) {
                 *x = (1.0 - alpha) * *x + w * p;
             }
         }
@@ -214,6 +217,7 @@ mod tests {
             labels: (0..steps).map(|t| (t % 12) as u8).collect(),
             phones: Vec::new(),
             soft: Vec::new(),
+            taught_only: false,
         };
         Dataset {
             dim: 1,
@@ -326,6 +330,24 @@ mod tests {
             (None, _) => 0.0,
             (Some(t), false) => f32::from(c == t),
             (Some(t), true) => 0.75 * f32::from(c == t) + 0.25 * f32::from(c == 11),
+        });
+    }
+
+    #[test]
+    fn unlabelled_rows_learn_the_teachers_alone() {
+        let mut d = data();
+        d.utterances[0].soft = (0..5 * 12).map(|k| f32::from(k % 12 == 11)).collect();
+        d.utterances[0].taught_only = true;
+        let segs = segments(&d, None);
+        let mix = TargetMix {
+            distill: 0.25,
+            label_smoothing: 0.1,
+        };
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), mix).unwrap();
+        assert_scaled_weights(&batch, |row, t, c| match (t, row % 2 == 0) {
+            (None, _) => 0.0,
+            (Some(t), false) => 0.9 * f32::from(c == t) + 0.1 / 12.0,
+            (Some(_), true) => f32::from(c == 11),
         });
     }
 

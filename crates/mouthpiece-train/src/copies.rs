@@ -210,6 +210,7 @@ fn copy_of(
         phones: moved(&original.phones),
         // The teachers label each copy as they hear it, after the copies are made.
         soft: Vec::new(),
+        taught_only: original.taught_only,
     }
 }
 
@@ -247,6 +248,7 @@ mod tests {
             labels,
             phones: Vec::new(),
             soft: Vec::new(),
+            taught_only: false,
         }
     }
 

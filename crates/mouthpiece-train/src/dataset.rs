@@ -52,6 +52,9 @@ pub struct Utterance {
     /// The teachers' viseme probabilities of each step, `steps × 12` values, when the run has
     /// teachers (`--teacher`, [`crate::teacher`]); otherwise empty.
     pub soft: Vec<f32>,
+    /// Unlabelled audio (`--unlabelled`): the teachers' probabilities are its whole target, and
+    /// `labels` their likeliest class once they have labelled it (zeros before).
+    pub taught_only: bool,
 }
 
 impl Utterance {
@@ -273,7 +276,11 @@ struct Loaded {
 }
 
 fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadError> {
-    let track = reference_track(item, TARGET_FPS, opts.style)?;
+    let taught_only = item.label_kind == LabelKind::Unlabelled;
+    let track = match taught_only {
+        true => None,
+        false => Some(reference_track(item, TARGET_FPS, opts.style)?),
+    };
     let bytes = std::fs::read(&item.audio).map_err(LoadError::Read)?;
     let key = opts.cache.map(|c| c.key(&bytes));
     let cached = opts.cache.zip(key.as_deref()).and_then(|(c, k)| c.get(k));
@@ -290,14 +297,22 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadEr
         }
     };
     let steps = features.frames.saturating_sub(TAIL_FRAMES);
-    check_durations(steps, track.frames.len(), item)?;
-    let labels = match opts.outputs {
-        ModelOutputs::Visemes => track
-            .upsample_to_steps(steps)
-            .iter()
-            .map(|v| v.index() as u8)
-            .collect(),
-        ModelOutputs::Phones => phone_labels(item, steps)?,
+    let labels = match (&track, opts.outputs) {
+        (None, _) if steps == 0 => return Err(LoadError::NoAudio),
+        // The teachers label it (`crate::teacher`).
+        (None, _) => vec![0; steps],
+        (Some(track), ModelOutputs::Visemes) => {
+            check_durations(steps, track.frames.len(), item)?;
+            track
+                .upsample_to_steps(steps)
+                .iter()
+                .map(|v| v.index() as u8)
+                .collect()
+        }
+        (Some(track), ModelOutputs::Phones) => {
+            check_durations(steps, track.frames.len(), item)?;
+            phone_labels(item, steps)?
+        }
     };
     // Items without phones (labels other than TextGrids) are left out of the auxiliary loss;
     // load_corpus says how many.
@@ -313,6 +328,7 @@ fn load_item(item: &CorpusItem, opts: &LoadOptions<'_>) -> Result<Loaded, LoadEr
         labels,
         phones,
         soft: Vec::new(),
+        taught_only,
     };
     Ok(Loaded {
         utterance,
@@ -475,6 +491,7 @@ mod tests {
             labels: vec![0, 0],
             phones: Vec::new(),
             soft: Vec::new(),
+            taught_only: false,
         };
         let data = Dataset {
             dim: 2,

@@ -33,6 +33,9 @@ pub const HOLD_OUT_FRACTION: f64 = 0.1;
 pub struct TrainJob {
     /// Training corpus folders (or single audio files).
     pub corpora: Vec<PathBuf>,
+    /// Folders (or files) of unlabelled audio for training: each step's target is the
+    /// teachers' probabilities alone, so the run needs `teachers`. No speaker filter applies.
+    pub unlabelled: Vec<PathBuf>,
     /// Validation corpora; when empty, validation comes from `val_speakers` of the training
     /// corpora, or else from a seeded hold-out of the training items.
     pub val_corpora: Vec<PathBuf>,
@@ -257,6 +260,13 @@ fn effective_recipe(
             "mouth_class_loss needs viseme outputs (a phone model has no mouth classes)".into(),
         ));
     }
+    if !job.unlabelled.is_empty() && job.teachers.is_empty() {
+        return Err(TrainError::Invalid(
+            "--unlabelled: unlabelled audio learns the teachers' probabilities; name the \
+             teacher model(s) with --teacher"
+                .into(),
+        ));
+    }
     if !job.teachers.is_empty() && recipe.distill == 0.0 {
         return Err(TrainError::Invalid(format!(
             "--teacher: recipe {:?} takes no share of the targets from teachers (distill 0); \
@@ -460,13 +470,41 @@ fn load_data(
     Ok((train_set, train_summary, val_set, val_summary))
 }
 
-/// The training and validation items, by the rules of [`TrainJob::val_corpora`].
+/// The training and validation items, by the rules of [`TrainJob::val_corpora`], and
+/// [`TrainJob::unlabelled`]'s audio for training.
 fn select_items(job: &TrainJob) -> Result<(Corpus, Corpus)> {
+    let (mut train, val) = select_labelled_items(job)?;
+    if job.unlabelled.is_empty() {
+        return Ok((train, val));
+    }
+    let opts = CorpusOptions {
+        manifest: job.manifest.clone(),
+        unlabelled: true,
+        ..CorpusOptions::default()
+    };
+    let unlabelled = scan_corpora(&job.unlabelled, &opts)?;
+    train.roots.extend(unlabelled.roots);
+    train.items.extend(unlabelled.items);
+    train.skipped.extend(unlabelled.skipped);
+    // Perturbed copies find their recording by name.
+    let mut names = std::collections::HashSet::new();
+    if let Some(twice) = train.items.iter().find(|i| !names.insert(&i.rel)) {
+        return Err(TrainError::Invalid(format!(
+            "two training files are both named {} (below different folders given): give each \
+             folder once, or rename one",
+            twice.rel.display()
+        )));
+    }
+    Ok((train, val))
+}
+
+fn select_labelled_items(job: &TrainJob) -> Result<(Corpus, Corpus)> {
     let scan = |roots: &[PathBuf], speakers: &[String], exclude: &[String]| {
         let opts = CorpusOptions {
             speakers: speakers.to_vec(),
             exclude_speakers: exclude.to_vec(),
             manifest: job.manifest.clone(),
+            unlabelled: false,
         };
         scan_corpora(roots, &opts).map_err(TrainError::from)
     };

@@ -42,7 +42,8 @@ impl Teachers {
     }
 
     /// Sets `soft` of every utterance of `data` (features not yet normalised) to the teachers'
-    /// mean probabilities, `steps × classes` values.
+    /// mean probabilities, `steps × classes` values, and the labels of unlabelled ones to
+    /// their likeliest class.
     pub fn label(&self, data: &mut Dataset) {
         data.utterances.par_iter_mut().for_each(|u| {
             let steps = u.steps();
@@ -54,6 +55,12 @@ impl Teachers {
             }
             let share = 1.0 / self.models.len() as f32;
             soft.iter_mut().for_each(|p| *p *= share);
+            if u.taught_only {
+                u.labels = soft
+                    .chunks_exact(self.outputs.classes())
+                    .map(|row| mouthpiece_core::model::lstm::argmax(row) as u8)
+                    .collect();
+            }
             u.soft = soft;
         });
     }
@@ -119,6 +126,7 @@ mod tests {
                 labels: vec![0; steps],
                 phones: Vec::new(),
                 soft: Vec::new(),
+                taught_only: false,
             }],
         };
         let models = teachers.iter().map(|m| ("t".into(), m.clone())).collect();

@@ -62,6 +62,7 @@ fn setup() -> Option<Fixture> {
 fn job(corpus: &Path, output: PathBuf, epochs: usize) -> TrainJob {
     TrainJob {
         corpora: vec![corpus.to_path_buf()],
+        unlabelled: Vec::new(),
         val_corpora: Vec::new(),
         speakers: Vec::new(),
         val_speakers: Vec::new(),
@@ -423,4 +424,43 @@ fn files_without_phones_are_left_out_of_the_phone_loss_and_counted() {
         .collect();
     assert_eq!(counted.len(), 1, "{:?}", report.train.warnings);
     assert!(counted[0].starts_with("1 of 3 files"), "{}", counted[0]);
+}
+
+#[test]
+fn unlabelled_audio_learns_from_the_teachers_alone() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    train(&fx.job("teacher", 1));
+    let labelled = fx.corpus_of(&["austen-0870", "austen-0880", "austen-0890"]);
+    let unlabelled = fx.dir.path().join("voices");
+    std::fs::create_dir_all(&unlabelled).unwrap();
+    for stem in ["austen-0920", "austen-0930"] {
+        let name = format!("{stem}.flac");
+        std::fs::copy(fx.corpus.join(&name), unlabelled.join(&name)).unwrap();
+    }
+    let mut student = job(&labelled, fx.model_path("student"), 1);
+    (student.teachers, student.recipe.distill) = (vec![fx.model_path("teacher")], 0.5);
+    student.unlabelled = vec![unlabelled.clone()];
+    let (report, bytes) = train(&student);
+    assert_eq!(report.train.label_kinds.get("unlabelled"), Some(&2));
+    assert!(report.train.roots.contains(&unlabelled));
+    assert_eq!(train(&student).1, bytes, "deterministic");
+    let mut without = student.clone();
+    without.unlabelled.clear();
+    assert_ne!(train(&without).1, bytes);
+    // A label file beside unlabelled audio is not read: a wrong one changes nothing.
+    std::fs::write(unlabelled.join("austen-0920.TextGrid"), "not a TextGrid").unwrap();
+    assert_eq!(train(&student).1, bytes);
+
+    let refused = |job: &TrainJob, why: &str| {
+        let err = run(job, &mut mouthpiece_train::trainer::Silent).unwrap_err();
+        assert!(err.to_string().contains(why), "{err}");
+    };
+    let mut no_teacher = student.clone();
+    no_teacher.teachers.clear();
+    refused(&no_teacher, "--unlabelled");
+    let mut twice = student.clone();
+    twice.unlabelled = vec![unlabelled.clone(), unlabelled.clone()];
+    refused(&twice, "both named");
 }

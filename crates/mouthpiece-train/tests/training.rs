@@ -45,6 +45,7 @@ fn generated(n: usize, seed: u64) -> Dataset {
                 labels,
                 phones: Vec::new(),
                 soft: Vec::new(),
+                taught_only: false,
             }
         })
         .collect();

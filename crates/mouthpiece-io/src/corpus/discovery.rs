@@ -27,7 +27,7 @@ pub fn scan_corpora(roots: &[PathBuf], opts: &CorpusOptions) -> Result<Corpus, C
     };
     let mut other_speakers = BTreeSet::new();
     for root in roots {
-        let (found, base) = scan_root(root)?;
+        let (found, base) = scan_root(root, opts.unlabelled)?;
         let genders = find_speakers_file(&base)?;
         corpus.skipped.extend(found.skipped);
         for (audio, labels, kind) in found.items {
@@ -95,7 +95,7 @@ struct Found {
 
 /// Walks `root`; also returns the folder that relative paths start from (the root itself, or
 /// the folder of a single-file root).
-fn scan_root(root: &Path) -> Result<(Found, PathBuf), CorpusError> {
+fn scan_root(root: &Path, unlabelled: bool) -> Result<(Found, PathBuf), CorpusError> {
     let meta = std::fs::metadata(root).map_err(|source| match source.kind() {
         std::io::ErrorKind::NotFound => CorpusError::NotFound {
             path: root.to_path_buf(),
@@ -107,7 +107,7 @@ fn scan_root(root: &Path) -> Result<(Found, PathBuf), CorpusError> {
     })?;
     let mut found = Found::default();
     if !meta.is_file() {
-        walk(root, &mut HashSet::new(), &mut found)?;
+        walk(root, unlabelled, &mut HashSet::new(), &mut found)?;
         return Ok((found, root.to_path_buf()));
     }
     // A single audio file: its labels are looked for beside it.
@@ -116,7 +116,7 @@ fn scan_root(root: &Path) -> Result<(Found, PathBuf), CorpusError> {
         _ => PathBuf::from("."),
     };
     let files = list_dir(&dir)?.files;
-    pair_files(&files, root.file_name(), &mut found);
+    pair_files(&files, root.file_name(), unlabelled, &mut found);
     if found.items.is_empty() && found.skipped.is_empty() {
         found.skipped.push(SkippedFile {
             path: root.to_path_buf(),
@@ -163,7 +163,12 @@ fn list_dir(dir: &Path) -> Result<Listing, CorpusError> {
 }
 
 /// Depth-first, sorted; `seen` holds canonical folders so a symlink loop is walked once.
-fn walk(dir: &Path, seen: &mut HashSet<PathBuf>, found: &mut Found) -> Result<(), CorpusError> {
+fn walk(
+    dir: &Path,
+    unlabelled: bool,
+    seen: &mut HashSet<PathBuf>,
+    found: &mut Found,
+) -> Result<(), CorpusError> {
     let canonical = std::fs::canonicalize(dir).map_err(|source| CorpusError::Unreadable {
         path: dir.to_path_buf(),
         source,
@@ -172,10 +177,10 @@ fn walk(dir: &Path, seen: &mut HashSet<PathBuf>, found: &mut Found) -> Result<()
         return Ok(());
     }
     let listing = list_dir(dir)?;
-    pair_files(&listing.files, None, found);
+    pair_files(&listing.files, None, unlabelled, found);
     for sub in &listing.dirs {
         // An unreadable subfolder is reported and the rest of the corpus still scanned.
-        if let Err(e) = walk(sub, seen, found) {
+        if let Err(e) = walk(sub, unlabelled, seen, found) {
             found.skipped.push(SkippedFile {
                 path: sub.clone(),
                 reason: e.to_string(),
@@ -192,8 +197,13 @@ fn lower_ext(path: &Path) -> Option<String> {
 }
 
 /// Pairs the audio files of one folder (or just the one named `only`) with label files of the
-/// same stem.
-fn pair_files(files: &[PathBuf], only: Option<&std::ffi::OsStr>, found: &mut Found) {
+/// same stem; `unlabelled` takes every audio file, with no label file.
+fn pair_files(
+    files: &[PathBuf],
+    only: Option<&std::ffi::OsStr>,
+    unlabelled: bool,
+    found: &mut Found,
+) {
     let mut labels: HashMap<(OsString, String), &PathBuf> = HashMap::new();
     for f in files {
         if let (Some(stem), Some(ext)) = (f.file_stem(), lower_ext(f)) {
@@ -214,6 +224,12 @@ fn pair_files(files: &[PathBuf], only: Option<&std::ffi::OsStr>, found: &mut Fou
             continue;
         }
         taken.insert(stem.clone(), audio.clone());
+        if unlabelled {
+            found
+                .items
+                .push((audio.clone(), PathBuf::new(), LabelKind::Unlabelled));
+            continue;
+        }
         let label = LabelKind::BY_EXTENSION.iter().find_map(|(ext, kind)| {
             labels
                 .get(&(stem.clone(), ext.to_string()))

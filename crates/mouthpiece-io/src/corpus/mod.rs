@@ -10,6 +10,9 @@
 //! | `.dat` | `Moho` | Moho switch file (24 fps), sampled at frame centres |
 //! | `.pgo` | `Papagayo` | Papagayo project (first voice), sampled at frame centres |
 //!
+//! Scanned as unlabelled ([`CorpusOptions::unlabelled`]), every audio file is an item of
+//! [`LabelKind::Unlabelled`], whatever lies beside it.
+//!
 //! Each item's speaker, gender and sentence id come from a manifest when one is given, else from
 //! the layout: the parent folder is the speaker, the file stem the sentence, and the gender is
 //! looked up in the nearest `speakers.tsv` at or above the corpus root.
@@ -62,6 +65,9 @@ pub enum LabelKind {
     Moho,
     /// Papagayo / Papagayo-NG project (`.pgo`).
     Papagayo,
+    /// No label file: audio scanned with [`CorpusOptions::unlabelled`], whose training targets
+    /// come from teacher models (`mouthpiece train --unlabelled`). It has no reference track.
+    Unlabelled,
 }
 
 impl LabelKind {
@@ -75,13 +81,14 @@ impl LabelKind {
         ("pgo", LabelKind::Papagayo),
     ];
 
-    /// A short identifier (`textgrid`, `rhubarb`, `moho`, `papagayo`).
+    /// A short identifier (`textgrid`, `rhubarb`, `moho`, `papagayo`, `unlabelled`).
     pub fn id(self) -> &'static str {
         match self {
             LabelKind::TextGrid => "textgrid",
             LabelKind::Rhubarb => "rhubarb",
             LabelKind::Moho => "moho",
             LabelKind::Papagayo => "papagayo",
+            LabelKind::Unlabelled => "unlabelled",
         }
     }
 }
@@ -91,7 +98,7 @@ impl LabelKind {
 pub struct CorpusItem {
     /// The audio file.
     pub audio: PathBuf,
-    /// Its label file (same folder, same stem).
+    /// Its label file (same folder, same stem); empty for [`LabelKind::Unlabelled`].
     pub labels: PathBuf,
     /// What the label file is.
     pub label_kind: LabelKind,
@@ -158,6 +165,8 @@ pub struct CorpusOptions {
     pub exclude_speakers: Vec<String>,
     /// Speaker, gender and sentence per audio file (format in the module documentation).
     pub manifest: Option<PathBuf>,
+    /// Take every audio file as an item of [`LabelKind::Unlabelled`], label files or not.
+    pub unlabelled: bool,
 }
 
 /// Why a corpus could not be scanned.

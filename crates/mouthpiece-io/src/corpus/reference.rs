@@ -49,6 +49,12 @@ pub enum ReferenceError {
         /// The project file.
         file: String,
     },
+    /// An item scanned as unlabelled.
+    #[error("{audio}: unlabelled audio has no reference track")]
+    Unlabelled {
+        /// The audio file.
+        audio: String,
+    },
 }
 
 /// The 12-set reference track of `item` at `fps` by the scoring conventions
@@ -78,6 +84,9 @@ pub fn reference_track(
                 })?;
             cue_reference(&track, &item.labels, fps)
         }
+        LabelKind::Unlabelled => Err(ReferenceError::Unlabelled {
+            audio: item.audio.display().to_string(),
+        }),
     }
 }
 

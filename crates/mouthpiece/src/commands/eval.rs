@@ -127,6 +127,7 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         speakers: args.speakers.clone(),
         exclude_speakers: args.exclude_speakers.clone(),
         manifest: args.manifest.clone(),
+        unlabelled: false,
     };
     let corpus = scan_corpora(&args.corpora, &corpus_opts)?;
     let model = match args.compare_only {

@@ -28,6 +28,11 @@ pub struct TrainArgs {
     /// beside it (.TextGrid with a phones tier, Rhubarb .tsv/.json/.xml, Moho .dat, Papagayo .pgo).
     #[arg(required = true)]
     corpora: Vec<PathBuf>,
+    /// Unlabelled audio to train on too (a folder or file, repeatable): new voices, say. Each
+    /// step's target is the --teacher models' probabilities alone (semi-supervised learning);
+    /// no speaker filter applies to it.
+    #[arg(long, value_name = "DIR")]
+    unlabelled: Vec<PathBuf>,
     /// The model file to write (safetensors). Its checkpoint goes beside it (NAME.ckpt.*).
     #[arg(short = 'o', long)]
     output: PathBuf,
@@ -112,6 +117,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
     let recipe = override_fields(recipe, &args.set)?;
     let job = TrainJob {
         corpora: args.corpora.clone(),
+        unlabelled: args.unlabelled.clone(),
         val_corpora: args.val.clone(),
         speakers: args.speakers.clone(),
         val_speakers: args.val_speakers.clone(),
