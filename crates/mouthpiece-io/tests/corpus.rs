@@ -331,3 +331,32 @@ fn bad_label_files_give_errors_naming_the_file() {
         }
     }
 }
+
+#[test]
+fn scanned_unlabelled_every_audio_file_is_an_item_without_a_reference() {
+    let root = corpus_copy("good", "unlabelled", &GOOD_WAVS);
+    let opts = CorpusOptions {
+        unlabelled: true,
+        ..Default::default()
+    };
+    let corpus = scan_corpus(&root, &opts).unwrap();
+    let names: Vec<String> = corpus
+        .items
+        .iter()
+        .map(|i| i.rel.display().to_string())
+        .collect();
+    let wanted: Vec<String> = GOOD_WAVS.iter().map(|s| s.to_string()).collect();
+    assert_eq!(names, wanted, "labelled or not");
+    assert!(corpus
+        .items
+        .iter()
+        .all(|i| i.label_kind == LabelKind::Unlabelled));
+    assert!(corpus.skipped.is_empty());
+    assert_eq!(item(&corpus, "BB/s3").speaker, "BB");
+    let err = reference_track(item(&corpus, "AA/s1"), 24, AnimatorStyle::Default).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("s1.wav: unlabelled audio has no reference"),
+        "{err}"
+    );
+}
