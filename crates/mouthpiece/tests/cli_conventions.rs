@@ -147,7 +147,7 @@ fn help_states_the_exit_codes_and_every_command_has_examples() {
         "{help}"
     );
     for command in [
-        "sync", "info", "eval", "live", "devices", "view", "train", "augment", "plot",
+        "sync", "info", "eval", "live", "devices", "view", "train", "augment", "label", "plot",
     ] {
         let out = mouthpiece(&[command, "--help"]);
         let help = String::from_utf8_lossy(&out.stdout).into_owned();
