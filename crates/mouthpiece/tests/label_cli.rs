@@ -48,13 +48,20 @@ fn labels_are_phones_near_the_forced_alignment_and_train_reads_them() {
     };
     assert!(run.status.success(), "{}", printed(&run));
     let (mut same, mut total) = (0, 0);
-    for id in [
-        "austen-0870",
-        "austen-0880",
-        "austen-0890",
-        "austen-0920",
-        "austen-0930",
-    ] {
+    let mut ids: Vec<String> = std::fs::read_dir(fixtures().join("librivox"))
+        .unwrap()
+        .filter_map(|e| {
+            e.unwrap()
+                .path()
+                .file_stem()
+                .map(|s| s.to_string_lossy().into())
+        })
+        .filter(|stem: &String| stem.starts_with("austen-"))
+        .collect();
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), 5, "{ids:?}");
+    for id in &ids {
         let audio = fixtures().join(format!("librivox/{id}.flac"));
         let link = out.join(format!("{id}.flac"));
         assert_eq!(
