@@ -163,7 +163,8 @@ pub fn track_tsv(track: &VisemeTrack, duration_s: f64) -> Result<Vec<u8>, std::i
     Ok(buf)
 }
 
-fn replace_file(path: &Path, bytes: &[u8], force: bool) -> std::io::Result<()> {
+/// Writes `bytes` to a new file at `path`; what is there is replaced only with `force`.
+pub fn replace_file(path: &Path, bytes: &[u8], force: bool) -> std::io::Result<()> {
     if force && std::fs::symlink_metadata(path).is_ok() {
         std::fs::remove_file(path)?;
     }

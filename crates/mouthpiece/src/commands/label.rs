@@ -12,7 +12,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece::transcript::phone_grid;
-use mouthpiece_augment::output::link_audio;
+use mouthpiece_augment::output::{link_audio, replace_file};
 use mouthpiece_io::labels::write_textgrid;
 use mouthpiece_sync::{decode_file, recognise_phones, SyncOptions};
 use rayon::prelude::*;
@@ -148,11 +148,7 @@ fn label_one(p: &Planned<'_>, phone_models: &[mouthpiece_core::Model], force: bo
     }
     let mut bytes = Vec::new();
     write_textgrid(&grid, &mut bytes)?;
-    if force && std::fs::symlink_metadata(&p.grid).is_ok() {
-        std::fs::remove_file(&p.grid)
-            .with_context(|| format!("cannot replace {}", p.grid.display()))?;
-    }
-    std::fs::write(&p.grid, &bytes)
+    replace_file(&p.grid, &bytes, force)
         .with_context(|| format!("cannot write {}", p.grid.display()))?;
     link_audio(&p.link, p.audio, force)
         .with_context(|| format!("cannot link {} to {}", p.link.display(), p.audio.display()))?;
