@@ -12,7 +12,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece::transcript::phone_grid;
-use mouthpiece_augment::output::{link_audio, replace_file};
+use mouthpiece_augment::output::{existing, link_audio, replace_file};
 use mouthpiece_io::labels::write_textgrid;
 use mouthpiece_sync::{decode_file, recognise_phones, SyncOptions};
 use rayon::prelude::*;
@@ -117,13 +117,12 @@ fn plan<'a>(args: &LabelArgs, inputs: &'a [Input]) -> Result<Vec<Planned<'a>>> {
         });
     }
     if !args.force {
-        let existing: Vec<String> = planned
-            .iter()
-            .flat_map(|p| [&p.grid, &p.link])
-            .filter(|p| std::fs::symlink_metadata(p).is_ok())
-            .map(|p| p.display().to_string())
-            .collect();
-        if let Some(first) = existing.first() {
+        let existing = existing(
+            planned
+                .iter()
+                .flat_map(|p| [p.grid.as_path(), p.link.as_path()]),
+        );
+        if let Some(first) = existing.first().map(|p| p.display()) {
             return Err(usage(format!(
                 "{} output file{} exist{} ({first}{}); pass --force to overwrite",
                 existing.len(),
