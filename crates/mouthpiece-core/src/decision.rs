@@ -7,6 +7,12 @@
 //! a wrong viseme of the right class looks nearly right, a wrong class does not. On the VCC2016
 //! dev speakers this scored +0.5 points on the 12-set and +0.7 on mouth classes over the plain
 //! argmax with the augmented train-split model (README, "The built-in model").
+//!
+//! A model may carry a closed-lips bias ([`Decision`]): closed lips are a one-viseme class,
+//! and a model that has heard few voices gives M too little mass on a new one, so the class
+//! loses to the summed teeth or open classes even where the lips close — the error viewers
+//! notice first. Raising M's probability by a fixed factor before the decision gives closures
+//! back at little cost elsewhere (docs/robustness.md, "Closed lips in the decision").
 
 use crate::viseme::{MouthClass, Viseme, NUM_VISEMES};
 
@@ -32,10 +38,47 @@ pub fn decide(probabilities: &[f32; NUM_VISEMES]) -> Viseme {
     best.map_or(Viseme::REST, |(v, _)| v)
 }
 
+/// The decision of one model: [`decide`] on its probabilities with closed lips' (M's) raised
+/// by e^`closed_lips_bias` (the model's [`crate::ModelMetadata::closed_lips_bias`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    closed_lips_factor: f32,
+}
+
+impl Decision {
+    /// The decision with M's log-probability raised by `closed_lips_bias` (0: [`decide`] itself).
+    pub fn new(closed_lips_bias: f32) -> Self {
+        Decision {
+            closed_lips_factor: closed_lips_bias.exp(),
+        }
+    }
+
+    /// The viseme shown for one step.
+    pub fn decide(&self, probabilities: &[f32; NUM_VISEMES]) -> Viseme {
+        let mut raised = *probabilities;
+        raised[Viseme::M.index()] *= self.closed_lips_factor;
+        decide(&raised)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use Viseme::*;
+
+    #[test]
+    fn a_closed_lips_bias_gives_m_the_steps_it_nearly_won() {
+        // Teeth (D + S) hold 0.45, closed lips 0.3: e^1 × 0.3 = 0.82 wins.
+        let p = probs(&[(D, 0.25), (S, 0.2), (M, 0.3), (Ah, 0.25)]);
+        assert_eq!(Decision::new(0.0).decide(&p), D);
+        assert_eq!(decide(&p), D);
+        assert_eq!(Decision::new(1.0).decide(&p), M);
+        // A confident other class is kept.
+        let p = probs(&[(Ah, 0.85), (M, 0.05), (Neutral, 0.1)]);
+        assert_eq!(Decision::new(1.0).decide(&p), Ah);
+        // A negative bias takes closures away.
+        assert_eq!(Decision::new(-2.0).decide(&probs(&[(M, 0.5), (D, 0.3)])), D);
+    }
 
     fn probs(pairs: &[(Viseme, f32)]) -> [f32; NUM_VISEMES] {
         let mut p = [0.0; NUM_VISEMES];

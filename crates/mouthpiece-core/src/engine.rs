@@ -12,7 +12,7 @@
 
 use std::sync::Arc;
 
-use crate::decision::decide;
+use crate::decision::Decision;
 use crate::features::{FeatureConfigError, FeatureExtractor};
 use crate::filter::{VisemeFilter, NOISE_FILTER_LOOKAHEAD};
 use crate::fps::{supported_fps_list, Fps, SUPPORTED_FPS};
@@ -142,6 +142,7 @@ struct Decoder {
 struct Animator {
     /// Probabilities of the last `NOISE_FILTER_LOOKAHEAD + 1` steps, by step modulo its length.
     probabilities: Vec<[f32; NUM_VISEMES]>,
+    decision: Decision,
     filter: VisemeFilter,
     /// Output frames emitted so far.
     frames_out: u64,
@@ -163,7 +164,7 @@ impl LipSync {
         Ok(LipSync {
             resampler,
             extractor: FeatureExtractor::new(features)?,
-            decoder: Decoder::new(model, Animator::new(config.fps, steps_per_second)),
+            decoder: Decoder::new(model, Animator::new(model, config.fps, steps_per_second)),
             input_rate: config.input_rate,
             input_samples: 0,
         })
@@ -280,9 +281,10 @@ impl Decoder {
 }
 
 impl Animator {
-    fn new(fps: Fps, steps_per_second: u32) -> Self {
+    fn new(model: &Model, fps: Fps, steps_per_second: u32) -> Self {
         Animator {
             probabilities: vec![[0.0; NUM_VISEMES]; NOISE_FILTER_LOOKAHEAD + 1],
+            decision: Decision::new(model.metadata().closed_lips_bias),
             filter: VisemeFilter::new(fps, steps_per_second),
             frames_out: 0,
             frame_limit: u64::MAX,
@@ -298,7 +300,7 @@ impl Animator {
     ) {
         let slot = (step % self.probabilities.len() as u64) as usize;
         fill(&mut self.probabilities[slot]);
-        let prediction = decide(&self.probabilities[slot]);
+        let prediction = self.decision.decide(&self.probabilities[slot]);
         let Some(out) = self.filter.push(step, prediction) else {
             return;
         };
@@ -357,7 +359,7 @@ fn sync_offline(
     let features = &model.metadata().features;
     let samples = resample(samples, config.input_rate, features.sample_rate)?;
     let steps_per_second = features.sample_rate / features.hop as u32;
-    let mut animator = Animator::new(config.fps, steps_per_second);
+    let mut animator = Animator::new(model, config.fps, steps_per_second);
     animator.frame_limit = config
         .fps
         .frames_in(samples.len() as u64, features.sample_rate);
@@ -410,6 +412,28 @@ mod tests {
                 streamed.len() as u64,
                 config.fps.frames_in(n as u64, 16_000)
             );
+        }
+    }
+
+    /// Both paths decide with the model's closed-lips bias, and report the network's own
+    /// probabilities.
+    #[test]
+    fn the_closed_lips_bias_shows_more_closures_on_both_paths() {
+        let samples = speechlike(32_000);
+        let closures = |model: &Model| {
+            let events = sync_samples(model, EngineConfig::default(), &samples).unwrap();
+            let n = events.iter().filter(|e| e.viseme == Viseme::M).count();
+            (n, events)
+        };
+        for plain in [Model::seeded(16, 6, 5), Model::seeded_offline(16, 5)] {
+            let mut biased = plain.clone();
+            biased.metadata_mut().closed_lips_bias = 3.0;
+            let (before, plain_events) = closures(&plain);
+            let (after, biased_events) = closures(&biased);
+            assert!(after > before, "{before} -> {after} M frames");
+            for (a, b) in plain_events.iter().zip(&biased_events) {
+                assert_eq!(a.probabilities, b.probabilities);
+            }
         }
     }
 

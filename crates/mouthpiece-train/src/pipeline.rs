@@ -206,7 +206,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
             .collect();
         provenance.insert("prior_offsets".into(), rounded.into());
     }
-    let model = export_model(
+    let mut model = export_model(
         &weights,
         &state.norm,
         &features,
@@ -215,6 +215,10 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         provenance,
     )
     .map_err(TrainError::Export)?;
+    if job.outputs == ModelOutputs::Visemes {
+        // The recipe validated it within the model format's bounds.
+        model.metadata_mut().closed_lips_bias = recipe.closed_lips_bias;
+    }
     write_atomically(&job.output, &model.to_bytes())?;
     Ok(TrainReport {
         best_epoch: best.epoch,

@@ -1,6 +1,7 @@
 //! Named training recipes: every hyper-parameter of a run, recorded in the model's provenance.
 
 use crate::error::TrainError;
+use mouthpiece_core::model::MAX_CLOSED_LIPS_BIAS;
 use mouthpiece_perturb::AugmentSpec;
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +68,12 @@ pub struct Recipe {
     /// rest is the reference's. Unused without a teacher (0: none with one either, the paper).
     #[serde(default)]
     pub distill: f32,
+    /// The closed-lips bias a viseme model is exported with: added to M's log-probability in
+    /// the engine's decision ([`mouthpiece_core::decision::Decision`]), not to the weights, so
+    /// the probabilities it reports, teaches and is fine-tuned from stay the network's (0: the
+    /// plain decision, the paper). Phone models are exported without one.
+    #[serde(default)]
+    pub closed_lips_bias: f32,
 }
 
 fn constant_rate() -> f64 {
@@ -102,6 +109,7 @@ impl Recipe {
             prior_matching: false,
             phone_loss: 0.0,
             distill: 0.0,
+            closed_lips_bias: 0.0,
         }
     }
 
@@ -125,6 +133,10 @@ impl Recipe {
     /// dev speakers (mean of three seeds, docs/robustness.md). Given a `--teacher` (the
     /// offline model), half of each step's target is the teacher's probabilities: another 0.5
     /// of mouth class and 0.7 of the 12-set (three seeds, docs/robustness.md).
+    ///
+    /// The exported model raises closed lips' probability e-fold in its decision: on the dev
+    /// speakers' unheard voices that showed M on 53.5% of its frames instead of 38.4% for 0.15
+    /// points of mouth class (three seeds, docs/robustness.md, "Closed lips in the decision").
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
@@ -137,6 +149,7 @@ impl Recipe {
             weight_average: Some(0.999),
             phone_loss: 0.5,
             distill: 0.5,
+            closed_lips_bias: 1.0,
             ..Recipe::paper()
         }
     }
@@ -222,6 +235,11 @@ impl Recipe {
         }
         if !(self.phone_loss >= 0.0 && self.phone_loss.is_finite()) {
             return fail("phone_loss must be 0 or more");
+        }
+        if self.closed_lips_bias.is_nan() || self.closed_lips_bias.abs() > MAX_CLOSED_LIPS_BIAS {
+            return fail(&format!(
+                "closed_lips_bias must be within ±{MAX_CLOSED_LIPS_BIAS}"
+            ));
         }
         if self
             .augment

@@ -285,13 +285,37 @@ fn phone_targets_make_a_phone_model() {
     };
     let mut j = fx.job("phones", 1);
     j.outputs = ModelOutputs::Phones;
+    // The viseme decision's bias has no meaning for phones: left out.
+    j.recipe.closed_lips_bias = 1.0;
     let (report, bytes) = train(&j);
     assert_eq!(report.train.files, 4);
     let model = Model::from_bytes(&bytes).unwrap();
     assert_eq!(model.outputs(), ModelOutputs::Phones);
     assert_eq!(model.weights().classes, 40);
+    assert_eq!(model.metadata().closed_lips_bias, 0.0);
     let description = provenance_text(&model, "description");
     assert!(description.contains("phone model"), "{description}");
+}
+
+#[test]
+fn the_closed_lips_bias_goes_into_the_decision_not_the_weights() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    let plain = Model::from_bytes(&train(&fx.job("plain", 1)).1).unwrap();
+    let mut j = fx.job("biased", 1);
+    j.recipe.closed_lips_bias = 1.0;
+    let biased = Model::from_bytes(&train(&j).1).unwrap();
+    assert_eq!(biased.metadata().closed_lips_bias, 1.0);
+    assert_eq!(plain.metadata().closed_lips_bias, 0.0);
+    assert_eq!(biased.weights(), plain.weights());
+    assert_eq!(
+        biased.metadata().provenance["recipe"]["closed_lips_bias"],
+        1.0
+    );
+    j.recipe.closed_lips_bias = 7.0;
+    let err = run(&j, &mut mouthpiece_train::trainer::Silent).unwrap_err();
+    assert!(err.to_string().contains("closed_lips_bias"), "{err}");
 }
 
 #[test]

@@ -417,6 +417,7 @@ fn info_summarises_provenance_in_words_and_keeps_json_for_json() {
         "training".into(),
         serde_json::json!({"epochs": 22, "best_epoch": 14, "best_validation_accuracy_100hz": 0.7311, "stopped": "early_stopping"}),
     );
+    model.metadata_mut().closed_lips_bias = 1.0;
     let path = tmp.path().join("m.safetensors");
     std::fs::write(&path, model.to_bytes()).unwrap();
     let out = mouthpiece(&["info", "-m", arg(&path)]);
@@ -430,10 +431,17 @@ fn info_summarises_provenance_in_words_and_keeps_json_for_json() {
         "{text}"
     );
     assert!(text.contains("training:     22 epochs, the best epoch 14 (validation accuracy 73.1% at 100 Hz); stopped: early stopping\n"), "{text}");
+    assert!(
+        text.contains(
+            "decision:     closed lips (M) 2.7-fold as likely as the network says (bias 1)\n"
+        ),
+        "{text}"
+    );
     assert!(!text.contains('{'), "{text}");
     let out = mouthpiece(&["info", "-m", arg(&path), "--json"]);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["metadata"]["provenance"]["data"]["files"], 12);
+    assert_eq!(json["metadata"]["closed_lips_bias"], 1.0);
 }
 
 #[test]

@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use super::{
-    DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs, MODEL_FORMAT,
-    MODEL_FORMAT_VERSION,
+    DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs, MAX_CLOSED_LIPS_BIAS,
+    MODEL_FORMAT, MODEL_FORMAT_VERSION,
 };
 
 const METADATA_KEY: &str = "mouthpiece";
@@ -188,12 +188,29 @@ impl Model {
                 w.directions()
             )));
         }
+        check_closed_lips_bias(m)?;
         check_lengths(self)?;
         if let Some(d) = self.norm_std.iter().position(|&s| s <= 0.0) {
             return Err(ModelError::BadStd(d));
         }
         Ok(())
     }
+}
+
+fn check_closed_lips_bias(m: &ModelMetadata) -> Result<(), ModelError> {
+    let bias = m.closed_lips_bias;
+    if bias.is_nan() || bias.abs() > MAX_CLOSED_LIPS_BIAS {
+        return Err(ModelError::Inconsistent(format!(
+            "closed_lips_bias {bias} is not within ±{MAX_CLOSED_LIPS_BIAS}"
+        )));
+    }
+    if bias != 0.0 && m.outputs() != Some(ModelOutputs::Visemes) {
+        return Err(ModelError::Inconsistent(format!(
+            "closed_lips_bias {bias} on a model whose outputs are not visemes ({})",
+            m.viseme_set
+        )));
+    }
+    Ok(())
 }
 
 fn parse_metadata(json: &str) -> Result<ModelMetadata, ModelError> {
@@ -358,6 +375,28 @@ mod tests {
         assert_eq!(back.outputs(), ModelOutputs::Phones);
         assert_eq!(back.weights().classes, crate::phones::PHONE_CLASSES.len());
         assert_eq!(back.metadata(), model.metadata());
+    }
+
+    #[test]
+    fn a_closed_lips_bias_round_trips_and_is_checked() {
+        let mut model = Model::seeded(16, 6, 3);
+        assert!(!String::from_utf8_lossy(&model.to_bytes()).contains("closed_lips_bias"));
+        model.metadata_mut().closed_lips_bias = 1.0;
+        let back = Model::from_bytes(&model.to_bytes()).unwrap();
+        assert_eq!(back.metadata().closed_lips_bias, 1.0);
+        for bad in [6.0, -6.0] {
+            let err = refusal(Model::seeded(16, 6, 3), |m| m.closed_lips_bias = bad);
+            assert!(err.contains("closed_lips_bias"), "{err}");
+        }
+        let seeded = Model::seeded(16, 6, 3);
+        let mut meta = seeded.metadata().clone();
+        meta.closed_lips_bias = f32::NAN;
+        let parts = (seeded.norm_mean().to_vec(), seeded.norm_std().to_vec());
+        let err = Model::new(meta, parts.0, parts.1, seeded.weights().clone()).unwrap_err();
+        assert!(err.to_string().contains("closed_lips_bias"), "{err}");
+        let phones = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 6, 3);
+        let err = refusal(phones, |m| m.closed_lips_bias = 1.0);
+        assert!(err.contains("not visemes"), "{err}");
     }
 
     #[test]

@@ -41,6 +41,10 @@ pub const MODEL_FORMAT: &str = "mouthpiece-model";
 /// The model-file version this build reads and writes.
 pub const MODEL_FORMAT_VERSION: u32 = 1;
 
+/// The largest [`ModelMetadata::closed_lips_bias`] a model may carry: e^5 ≈ 150 times M's
+/// probability already shows closed lips almost wherever the model gives them a few percent.
+pub const MAX_CLOSED_LIPS_BIAS: f32 = 5.0;
+
 /// The `viseme_set` of a phone model: silence and CMUdict's 39 phones ([`PHONE_CLASSES`]).
 pub const PHONE_SET_ID: &str = "arpabet40";
 
@@ -102,6 +106,12 @@ pub struct ModelMetadata {
     /// the files of unidirectional models.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub bidirectional: bool,
+    /// Added to the log-probability of closed lips (M) in the engine's decision, never to the
+    /// probabilities the model reports: e^b times M's probability competes with the other
+    /// classes (see [`crate::decision::Decision`]). A viseme model's recipe chooses it; absent
+    /// (0) in the files of models without one and of phone models.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub closed_lips_bias: f32,
     /// Where the model came from: recipe, data, seed, licences of the data.
     #[serde(default)]
     pub provenance: serde_json::Map<String, serde_json::Value>,
@@ -124,6 +134,7 @@ impl ModelMetadata {
             hidden,
             shift,
             bidirectional: false,
+            closed_lips_bias: 0.0,
             provenance: Default::default(),
         }
     }
@@ -134,6 +145,10 @@ impl ModelMetadata {
             .into_iter()
             .find(|o| o.set_id() == self.viseme_set)
     }
+}
+
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 
 /// A loaded, validated model.

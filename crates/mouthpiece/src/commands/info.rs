@@ -89,6 +89,14 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
         meta.hidden,
         meta.shift
     )?;
+    if meta.closed_lips_bias != 0.0 {
+        writeln!(
+            out,
+            "decision:     closed lips (M) {:.1}-fold as likely as the network says (bias {})",
+            meta.closed_lips_bias.exp(),
+            meta.closed_lips_bias
+        )?;
+    }
     writeln!(
         out,
         "features:     {} Hz, {} ms window, {} ms hop, {} MFCC + log energy + deltas",
