@@ -5,7 +5,7 @@
 //! silence, because the engine's `finish` pushes silence after a stream so that the last d
 //! steps come out: training sees the same inputs for those steps.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use mouthpiece_core::animator::{AnimatorStyle, PhoneInterval};
@@ -169,6 +169,10 @@ pub struct DataSummary {
     pub warnings: Vec<String>,
     /// Files whose features came from the cache.
     pub cache_hits: usize,
+    /// The real folders (links followed) of the loaded audio files: where the recordings come
+    /// from, whatever folder of links the corpus is (the licence and credit notes read them).
+    #[serde(default)]
+    pub audio_folders: BTreeSet<PathBuf>,
 }
 
 impl DataSummary {
@@ -242,6 +246,7 @@ pub fn load_corpus(corpus: &Corpus, opts: &LoadOptions<'_>) -> (Dataset, DataSum
                     .entry(item.label_kind.id().into())
                     .or_default() += 1;
                 summary.cache_hits += usize::from(loaded.cache_hit);
+                summary.audio_folders.insert(real_folder(&item.audio));
                 summary.warnings.extend(loaded.warnings);
                 data.utterances.push(loaded.utterance);
             }
@@ -267,6 +272,12 @@ pub fn load_corpus(corpus: &Corpus, opts: &LoadOptions<'_>) -> (Dataset, DataSum
     summary.steps = data.steps();
     summary.minutes = data.minutes();
     (data, summary)
+}
+
+/// The folder `audio` really is in, links followed (as given where it cannot be resolved).
+fn real_folder(audio: &Path) -> PathBuf {
+    let real = audio.canonicalize().unwrap_or_else(|_| audio.to_path_buf());
+    real.parent().map(Path::to_path_buf).unwrap_or_default()
 }
 
 struct Loaded {

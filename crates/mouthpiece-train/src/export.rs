@@ -23,6 +23,10 @@ pub const VCC2016_NOTE: &str = "trained on VCC2016 recordings, which their organ
     for research (Edinburgh DataShare; no licence file came with the copy used): check those \
     terms before using or redistributing this model beyond research";
 
+/// The credit LibriSpeech's licence (CC BY 4.0) asks of every model trained on it.
+pub const LIBRISPEECH_CREDIT: &str = "trained on LibriSpeech recordings (Panayotov et al. 2015, \
+    read audiobooks from LibriVox), CC BY 4.0: LibriSpeech (c) 2014 by Vassil Panayotov";
+
 /// Everything about a finished run that goes into the model's metadata. Timings and thread
 /// counts are left out on purpose: the same seed and data must give the same model bytes.
 #[derive(Debug, Clone)]
@@ -94,8 +98,16 @@ pub fn provenance(run: &RunSummary<'_>) -> Map<String, Value> {
     if let Some(note) = labels_note(run.train, run.validation) {
         p.insert("labels".into(), note.into());
     }
-    if uses_vcc2016(run.train) || uses_vcc2016(run.validation) {
+    let uses = |corpus: &str| {
+        [run.train, run.validation]
+            .iter()
+            .any(|d| uses_corpus(d, corpus))
+    };
+    if uses("vcc2016") {
         p.insert("licence".into(), VCC2016_NOTE.into());
+    }
+    if uses("librispeech") {
+        p.insert("credit".into(), LIBRISPEECH_CREDIT.into());
     }
     p
 }
@@ -161,10 +173,13 @@ fn labels_note(train: &DataSummary, val: &DataSummary) -> Option<String> {
     }
 }
 
-fn uses_vcc2016(d: &DataSummary) -> bool {
+/// Whether a corpus folder or a loaded recording's real folder names `corpus` (lower case): a
+/// folder of links (`mouthpiece label`, `augment`) still credits the corpus its audio is from.
+fn uses_corpus(d: &DataSummary, corpus: &str) -> bool {
     d.roots
         .iter()
-        .any(|r| r.to_string_lossy().to_ascii_lowercase().contains("vcc2016"))
+        .chain(&d.audio_folders)
+        .any(|r| r.to_string_lossy().to_ascii_lowercase().contains(corpus))
 }
 
 /// The engine model of trained weights: `features` is the configuration the features were
@@ -195,6 +210,44 @@ mod tests {
 
     fn names(roots: &[&str]) -> Vec<String> {
         corpus_names(&roots.iter().map(PathBuf::from).collect::<Vec<_>>())
+    }
+
+    fn provenance_of(train: &DataSummary) -> Map<String, Value> {
+        provenance(&RunSummary {
+            recipe: &Recipe::default_recipe(),
+            seed: 1,
+            style: AnimatorStyle::Default,
+            outputs: ModelOutputs::Visemes,
+            train,
+            validation: &DataSummary::default(),
+            epochs_run: 1,
+            best_epoch: 1,
+            best_val_accuracy: 0.5,
+            stop: StopReason::MaxEpochs,
+            init: None,
+            teachers: Vec::new(),
+        })
+    }
+
+    #[test]
+    fn the_corpora_the_audio_is_from_are_credited_through_folders_of_links() {
+        let mut train = DataSummary {
+            roots: vec!["/no/such/libri-phones".into()],
+            ..DataSummary::default()
+        };
+        let p = provenance_of(&train);
+        assert!(p.get("credit").is_none() && p.get("licence").is_none());
+        // `mouthpiece label`'s folder links to the recordings of both corpora.
+        train
+            .audio_folders
+            .insert("/no/such/LibriSpeech-voices/test-other/1688".into());
+        train
+            .audio_folders
+            .insert("/no/such/vcc2016/train/SF1".into());
+        let p = provenance_of(&train);
+        assert_eq!(p["credit"], LIBRISPEECH_CREDIT);
+        assert!(LIBRISPEECH_CREDIT.contains("LibriSpeech (c) 2014 by Vassil Panayotov"));
+        assert_eq!(p["licence"], VCC2016_NOTE);
     }
 
     #[test]
