@@ -345,3 +345,27 @@ fn sync_runs_the_offline_model_and_the_live_one_on_request() {
     }
     assert!(frames > 100, "{frames} frames");
 }
+
+#[test]
+fn closed_lips_raises_the_share_of_closures_and_refuses_what_it_cannot_mean() {
+    let (_tmp, model) = with_seeded_model();
+    let closures = |bias: &str| {
+        let out = sync_clip(&model, &["--closed-lips", bias]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8(out.stdout).unwrap();
+        let lines = text.lines().filter(|l| l.ends_with("\tM")).count();
+        (lines, text)
+    };
+    let (plain, plain_text) = closures("0");
+    let (raised, _) = closures("5");
+    assert!(raised > plain, "{plain} -> {raised} closed-lip cues");
+    // The seeded model carries no bias: 0 is what it does by itself.
+    assert_eq!(
+        String::from_utf8(sync_clip(&model, &[]).stdout).unwrap(),
+        plain_text
+    );
+    for (bad, why) in [("9", "not within"), ("lots", "not a number")] {
+        assert_fails_with(&sync_clip(&model, &["--closed-lips", bad]), 2, why);
+    }
+}
+

@@ -197,7 +197,7 @@ impl Model {
     }
 }
 
-fn check_closed_lips_bias(m: &ModelMetadata) -> Result<(), ModelError> {
+pub(super) fn check_closed_lips_bias(m: &ModelMetadata) -> Result<(), ModelError> {
     let bias = m.closed_lips_bias;
     if bias.is_nan() || bias.abs() > MAX_CLOSED_LIPS_BIAS {
         return Err(ModelError::Inconsistent(format!(
@@ -395,8 +395,13 @@ mod tests {
         let err = Model::new(meta, parts.0, parts.1, seeded.weights().clone()).unwrap_err();
         assert!(err.to_string().contains("closed_lips_bias"), "{err}");
         let phones = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 6, 3);
-        let err = refusal(phones, |m| m.closed_lips_bias = 1.0);
+        let err = refusal(phones.clone(), |m| m.closed_lips_bias = 1.0);
         assert!(err.contains("not visemes"), "{err}");
+        let mut phones = phones;
+        assert!(phones.set_closed_lips_bias(1.0).is_err());
+        assert!(model.set_closed_lips_bias(f32::INFINITY).is_err());
+        model.set_closed_lips_bias(-0.5).unwrap();
+        assert_eq!(model.metadata().closed_lips_bias, -0.5);
     }
 
     #[test]

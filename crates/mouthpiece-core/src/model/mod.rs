@@ -222,6 +222,16 @@ impl Model {
         &self.metadata
     }
 
+    /// Decides with `bias` as the closed-lips bias instead of the file's, or says why not (not
+    /// within ±[`MAX_CLOSED_LIPS_BIAS`], or not a viseme model).
+    pub fn set_closed_lips_bias(&mut self, bias: f32) -> Result<(), ModelError> {
+        let mut metadata = self.metadata.clone();
+        metadata.closed_lips_bias = bias;
+        file::check_closed_lips_bias(&metadata)?;
+        self.metadata = metadata;
+        Ok(())
+    }
+
     /// The metadata, to amend (provenance, when exporting).
     pub fn metadata_mut(&mut self) -> &mut ModelMetadata {
         &mut self.metadata

@@ -17,6 +17,7 @@ use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
 use mouthpiece_perturb::Condition;
 
 use crate::exit::usage;
+use crate::commands::decision::DecisionArgs;
 use crate::model_source::{describe_source, load_model};
 
 #[derive(Args)]
@@ -32,6 +33,8 @@ pub struct EvalArgs {
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
+    #[command(flatten)]
+    decision: DecisionArgs,
     /// Only these speakers (comma-separated, e.g. TF2,SM2; case does not matter).
     #[arg(long, value_delimiter = ',')]
     speakers: Vec<String>,
@@ -132,7 +135,7 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
     let corpus = scan_corpora(&args.corpora, &corpus_opts)?;
     let model = match args.compare_only {
         true => None,
-        false => Some(load_model(args.model.as_deref())?),
+        false => Some(args.decision.apply(load_model(args.model.as_deref())?)?),
     };
     let opts = EvalOptions {
         fps: args.fps,

@@ -21,6 +21,7 @@ use mouthpiece_core::Viseme;
 use mouthpiece_live::web::IMAGE_TYPES;
 
 use crate::address::parse_serve_addr;
+use crate::commands::decision::DecisionArgs;
 use crate::model_source::load_model;
 
 #[derive(Args)]
@@ -55,6 +56,8 @@ pub struct LiveArgs {
     /// Model file (default: the built-in model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
+    #[command(flatten)]
+    decision: DecisionArgs,
     /// Print one JSON object per viseme event on stdout (schema in docs/live.md).
     #[arg(long)]
     json: bool,
@@ -117,7 +120,7 @@ pub fn run(args: LiveArgs) -> Result<ExitCode> {
         eprintln!("error: {e:#}");
         return Ok(ExitCode::from(2));
     }
-    let model = Arc::new(load_model(args.model.as_deref())?);
+    let model = Arc::new(args.decision.apply(load_model(args.model.as_deref())?)?);
     let mut opts = options(&args)?;
     opts.serve = serve;
     let report = mouthpiece_live::run(model, opts)?;

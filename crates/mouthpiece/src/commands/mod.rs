@@ -1,4 +1,5 @@
 pub mod augment;
+pub mod decision;
 pub mod devices;
 pub mod eval;
 pub mod info;

@@ -21,6 +21,7 @@ use rayon::prelude::*;
 
 use crate::exit::usage;
 use crate::fps::parse_fps;
+use crate::commands::decision::DecisionArgs;
 use crate::model_source::{load_file_model, load_phone_models};
 use crate::progress::progress_bar;
 use mouthpiece::transcript;
@@ -59,6 +60,8 @@ pub struct SyncArgs {
     /// --live-model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
+    #[command(flatten)]
+    decision: DecisionArgs,
     /// Use the built-in live model (the one `live` streams with, 122.5 ms of lookahead: the
     /// cues equal `live --input FILE --fast`'s) instead of the offline one.
     #[arg(long, conflicts_with = "model")]
@@ -132,7 +135,9 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     check_transcript_inputs(&args, &inputs)?;
     let targets = plan_targets(&args, format, inputs)?;
     let jobs = plan_transcripts(&args, targets)?;
-    let model = load_file_model(args.model.as_deref(), args.live_model)?;
+    let model = args
+        .decision
+        .apply(load_file_model(args.model.as_deref(), args.live_model)?)?;
     let phone_models = match args.dialog.is_some() || args.dialog_auto {
         true => Some(load_phone_models(&args.phone_model)?),
         false => None,
