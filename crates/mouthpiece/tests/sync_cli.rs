@@ -368,4 +368,3 @@ fn closed_lips_raises_the_share_of_closures_and_refuses_what_it_cannot_mean() {
         assert_fails_with(&sync_clip(&model, &["--closed-lips", bad]), 2, why);
     }
 }
-

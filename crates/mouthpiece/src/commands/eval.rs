@@ -16,8 +16,8 @@ use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, System};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
 use mouthpiece_perturb::Condition;
 
-use crate::exit::usage;
 use crate::commands::decision::DecisionArgs;
+use crate::exit::usage;
 use crate::model_source::{describe_source, load_model};
 
 #[derive(Args)]

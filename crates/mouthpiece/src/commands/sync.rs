@@ -19,9 +19,9 @@ use mouthpiece_sync::{
 };
 use rayon::prelude::*;
 
+use crate::commands::decision::DecisionArgs;
 use crate::exit::usage;
 use crate::fps::parse_fps;
-use crate::commands::decision::DecisionArgs;
 use crate::model_source::{load_file_model, load_phone_models};
 use crate::progress::progress_bar;
 use mouthpiece::transcript;
