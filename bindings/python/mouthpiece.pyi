@@ -43,6 +43,14 @@ class Model:
     @property
     def shift(self) -> int:
         """The temporal shift d: how many 10 ms steps the model looks ahead."""
+    @property
+    def closed_lips_bias(self) -> float:
+        """Added to closed lips' (M's) log-probability in the decision (1 for the recipes' models,
+        0: the network's plain decision); the probabilities reported stay the network's."""
+    def with_closed_lips(self, bias: float) -> Model:
+        """The same model deciding with closed lips raised e^bias-fold (within ±5): more closures
+        above the model's own bias, fewer below it (`mouthpiece sync --closed-lips BIAS`).
+        Raises ValueError outside ±5."""
 
 class Cue:
     """One mouth shape held from `start` to `end` seconds."""

@@ -79,6 +79,23 @@ impl PyModel {
         self.model.shift()
     }
 
+    /// Added to closed lips' (M's) log-probability in the decision (1 for the recipes' models,
+    /// 0: the network's plain decision); the probabilities reported stay the network's.
+    #[getter]
+    fn closed_lips_bias(&self) -> f32 {
+        self.model.metadata().closed_lips_bias
+    }
+
+    /// The same model deciding with closed lips raised e^`bias`-fold (within ±5): more closures
+    /// above the model's own bias, fewer below it (`mouthpiece sync --closed-lips BIAS`).
+    fn with_closed_lips(&self, bias: f32) -> PyResult<PyModel> {
+        let mut model = self.model.clone();
+        model
+            .set_closed_lips_bias(bias)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(PyModel { model })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Model(latency_ms={}, shift={})",

@@ -106,6 +106,18 @@ def test_models_load_from_files_and_the_builtin_one():
         mouthpiece.Model.load(CLIP)
 
 
+def test_closed_lips_decide_as_the_clis_closed_lips(cli):
+    builtin = mouthpiece.Model.builtin()
+    raised = builtin.with_closed_lips(3.0)
+    assert raised.closed_lips_bias == 3.0 and builtin.closed_lips_bias != 3.0
+    cues = mouthpiece.sync(CLIP, model=raised)
+    assert mouthpiece.to_tsv(cues) == cli("sync", "--live-model", "--closed-lips", "3", "-q", str(CLIP))
+    closures = lambda cues: sum(c.shape == "M" for c in cues)
+    assert closures(cues) > closures(mouthpiece.sync(CLIP))
+    with pytest.raises(ValueError, match="closed_lips_bias"):
+        builtin.with_closed_lips(9.0)
+
+
 def test_bad_input_is_an_exception_naming_the_problem(tmp_path):
     with pytest.raises(mouthpiece.MouthpieceError, match="missing.wav: file not found"):
         mouthpiece.sync(tmp_path / "missing.wav")

@@ -146,7 +146,14 @@ enum MpStatus mp_model_builtin(struct MpModel **out);
 // model); 0 for NULL.
 double mp_model_latency_ms(const struct MpModel *model);
 
-// Frees a model from mp_model_load or mp_model_builtin (NULL is ignored). Engines made from it
+// Writes to `*out` a copy of `model` that decides with closed lips (M) raised e^`bias`-fold
+// instead of by the model's own bias (`mouthpiece sync --closed-lips BIAS`; within ±5): more
+// closures above it, fewer below it. `model` is unchanged; free both with mp_model_free.
+enum MpStatus mp_model_with_closed_lips(const struct MpModel *model,
+                                        float bias,
+                                        struct MpModel **out);
+
+// Frees a model from mp_model_load, mp_model_builtin or mp_model_with_closed_lips (NULL is ignored). Engines made from it
 // stay usable.
 void mp_model_free(struct MpModel *model);
 

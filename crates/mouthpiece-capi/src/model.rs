@@ -44,7 +44,24 @@ pub extern "C" fn mp_model_latency_ms(model: *const MpModel) -> f64 {
     })
 }
 
-/// Frees a model from mp_model_load or mp_model_builtin (NULL is ignored). Engines made from it
+/// Writes to `*out` a copy of `model` that decides with closed lips (M) raised e^`bias`-fold
+/// instead of by the model's own bias (`mouthpiece sync --closed-lips BIAS`; within ±5): more
+/// closures above it, fewer below it. `model` is unchanged; free both with mp_model_free.
+#[no_mangle]
+pub extern "C" fn mp_model_with_closed_lips(
+    model: *const MpModel,
+    bias: f32,
+    out: *mut *mut MpModel,
+) -> MpStatus {
+    guard(|| {
+        let mut copy = non_null(model, "model")?.0.clone();
+        copy.set_closed_lips_bias(bias)
+            .map_err(|e| Failure::new(MpStatus::InvalidArgument, e))?;
+        write_out(out, "out", Box::into_raw(Box::new(MpModel(copy))))
+    })
+}
+
+/// Frees a model from mp_model_load, mp_model_builtin or mp_model_with_closed_lips (NULL is ignored). Engines made from it
 /// stay usable.
 #[no_mangle]
 pub extern "C" fn mp_model_free(model: *mut MpModel) {

@@ -97,6 +97,37 @@ fn i16_and_f32_pushes_give_the_same_events_at_any_rate() {
 }
 
 #[test]
+fn a_model_with_closed_lips_is_a_new_model_and_bad_biases_are_refused() {
+    let mut builtin = null_mut();
+    assert_eq!(mp_model_builtin(&mut builtin), MpStatus::Ok);
+    let mut raised = null_mut();
+    assert_eq!(
+        mp_model_with_closed_lips(builtin, 3.0, &mut raised),
+        MpStatus::Ok
+    );
+    // SAFETY: both came from this library and are not freed yet.
+    let (plain, more) = unsafe { (&(*builtin).0, &(*raised).0) };
+    assert_eq!(more.metadata().closed_lips_bias, 3.0);
+    assert_ne!(plain.metadata().closed_lips_bias, 3.0);
+    let mut out = null_mut();
+    for bad in [9.0, f32::NAN] {
+        assert_refused(
+            mp_model_with_closed_lips(builtin, bad, &mut out),
+            MpStatus::InvalidArgument,
+            "closed_lips_bias",
+        );
+    }
+    assert_refused(
+        mp_model_with_closed_lips(std::ptr::null(), 1.0, &mut out),
+        MpStatus::InvalidArgument,
+        "model is NULL",
+    );
+    assert!(out.is_null());
+    mp_model_free(raised);
+    mp_model_free(builtin);
+}
+
+#[test]
 fn bad_arguments_are_statuses_with_messages() {
     let e = engine(16_000);
     let bad = [0.0, f32::NAN, 0.0];
