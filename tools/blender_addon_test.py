@@ -138,16 +138,20 @@ class OurChecks(unittest.TestCase):
         self.assertEqual(cmd.get_version(), "1.14.0")
 
     def test_terminated_run_writes_nothing(self) -> None:
-        cmd = RhubarbCommandWrapper(addon / "rhubarb_lipsync" / "bin" / "rhubarb")
-        cmd.lipsync_start(str(sample_data.snd_en_femal_3kittens.snd_file_path))
-        updates = 0
-        while updates < 4:
-            self.assertIsNone(cmd.process.poll(), "finished before it could be cancelled")
-            updates += cmd.lipsync_check_progress() is not None
-        cmd.process.terminate()  # what RhubarbCommandWrapper.close_process does
-        stdout, _ = cmd.process.communicate(timeout=10)
-        self.assertEqual(stdout, "")
-        self.assertNotEqual(cmd.process.returncode, 0)
+        # The add-on reads progress through a pipe and may lag behind a fast run (a busy
+        # machine): a run that finished before the signal came proves nothing, so try again.
+        for _ in range(5):
+            cmd = RhubarbCommandWrapper(addon / "rhubarb_lipsync" / "bin" / "rhubarb")
+            cmd.lipsync_start(str(sample_data.snd_en_femal_3kittens.snd_file_path))
+            while cmd.lipsync_check_progress() is None and cmd.process.poll() is None:
+                pass
+            cmd.process.terminate()  # what RhubarbCommandWrapper.close_process does
+            stdout, _ = cmd.process.communicate(timeout=10)
+            if cmd.process.returncode == 0:
+                continue
+            self.assertEqual(stdout, "")
+            return
+        self.fail("every run finished before it could be cancelled")
 
     def test_end_to_end_scene(self) -> None:
         project = sample_project.SampleProject()
