@@ -9,7 +9,7 @@
 # The live model learns from the offline one too (knowledge distillation, --teacher): step 1
 # from the offline train-split model (run `tools/train-default-model.sh offline` first; TEACHER=
 # names it when that run's OUT= moved it), step 3 from models/offline.safetensors.
-# It also learns from 261 LibriSpeech voices nobody labelled, read by the phone models
+# Both learn from 261 LibriSpeech voices nobody labelled too, read by the phone models
 # (`mouthpiece label`): step 1 by the train-split phone models of seeds 1 and 2 (run
 # `tools/train-phone-model.sh` first; PHONES= names their folder), step 3 by the built-in one.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository;
@@ -20,7 +20,6 @@ recipe=${1:-default}
 case $recipe in
   default) model=default
     teacher=${TEACHER:-target/offline-model/trainsplit.safetensors}
-    phones=${PHONES:-target/phone-model}
     split_teacher=(--teacher "$teacher")
     all_teacher=(--teacher models/offline.safetensors) ;;
   offline) model=offline split_teacher=() all_teacher=() ;;
@@ -30,28 +29,24 @@ missing() {
   echo "$0: $1 is missing: $2" >&2
   exit 2
 }
-if [[ $recipe == default ]]; then
-  [[ -f $teacher ]] || missing "the live model's teacher $teacher" "run $0 offline first (or name it with TEACHER=)"
-  for seed in 1 2; do
-    [[ -f $phones/seed$seed-trainsplit.safetensors ]] ||
-      missing "the phone model $phones/seed$seed-trainsplit.safetensors" "run tools/train-phone-model.sh first (or name its folder with PHONES=)"
-  done
+if [[ $recipe == default && ! -f $teacher ]]; then
+  missing "the live model's teacher $teacher" "run $0 offline first (or name it with TEACHER=)"
 fi
+phones=${PHONES:-target/phone-model}
+for seed in 1 2; do
+  [[ -f $phones/seed$seed-trainsplit.safetensors ]] ||
+    missing "the phone model $phones/seed$seed-trainsplit.safetensors" "run tools/train-phone-model.sh first (or name its folder with PHONES=)"
+done
 # shellcheck source=tools/training-env.sh
 source tools/training-env.sh "target/$model-model"
-speakers=SF1,SF2,TF1,SM1,TM1,TM2
-split_voices=() all_voices=()
-if [[ $recipe == default ]]; then
-  libri=$shared/corpora/librispeech-voices
-  $mp label "$libri" -o "$out/libri-trainsplit" --force -q \
-    --phone-model "$phones/seed1-trainsplit.safetensors" --phone-model "$phones/seed2-trainsplit.safetensors"
-  $mp label "$libri" -o "$out/libri-all" --force -q
-  split_voices=("$out/libri-trainsplit") all_voices=("$out/libri-all")
-  # The new voices' speakers are their folders' names (the train-clean-100 ones share one).
-  speakers+=,$(find "$out/libri-trainsplit" -name '*.TextGrid' -printf '%h\n' | xargs -n1 basename | sort -u | paste -sd,)
-fi
+libri=$shared/corpora/librispeech-voices
+$mp label "$libri" -o "$out/libri-trainsplit" --force -q \
+  --phone-model "$phones/seed1-trainsplit.safetensors" --phone-model "$phones/seed2-trainsplit.safetensors"
+$mp label "$libri" -o "$out/libri-all" --force -q
+# The new voices' speakers are their folders' names (the train-clean-100 ones share one).
+speakers=SF1,SF2,TF1,SM1,TM1,TM2,$(find "$out/libri-trainsplit" -name '*.TextGrid' -printf '%h\n' | xargs -n1 basename | sort -u | paste -sd,)
 
-time $mp train "$corpus/train" "${split_voices[@]}" --recipe "$recipe" --speakers "$speakers" \
+time $mp train "$corpus/train" "$out/libri-trainsplit" --recipe "$recipe" --speakers "$speakers" \
   --val-speakers TF2,SM2 --seed 1 "${split_teacher[@]}" --cache "$out/cache" \
   -o "$out/trainsplit.safetensors" --force
 $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2 \
@@ -59,7 +54,7 @@ $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2
   --compare "$shared/reference/rhubarb/vcc2016/dialog/eval" \
   --compare "$shared/reference/rhubarb/vcc2016/phonetic/eval" | tee "$out/trainsplit-eval.txt"
 
-time $mp train "$corpus" "${all_voices[@]}" --recipe "$recipe" --seed 1 "${all_teacher[@]}" --cache "$out/cache" \
+time $mp train "$corpus" "$out/libri-all" --recipe "$recipe" --seed 1 "${all_teacher[@]}" --cache "$out/cache" \
   -o "$out/all.safetensors" --force
 cp "$out/all.safetensors" "models/$model.safetensors"
 echo "models/$model.safetensors updated; rebuild to embed it"
