@@ -135,7 +135,7 @@ impl Recipe {
     /// of mouth class and 0.7 of the 12-set (three seeds, docs/robustness.md).
     ///
     /// The exported model raises closed lips' probability e-fold in its decision: on the dev
-    /// speakers' unheard voices that showed M on 53.5% of its frames instead of 38.4% for 0.15
+    /// speakers' unheard voices that showed M on 53.5% of its frames instead of 38.4% for 0.16
     /// points of mouth class (three seeds, docs/robustness.md, "Closed lips in the decision").
     pub fn default_recipe() -> Self {
         Recipe {
