@@ -216,8 +216,9 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
     )
     .map_err(TrainError::Export)?;
     if job.outputs == ModelOutputs::Visemes {
-        // The recipe validated it within the model format's bounds.
-        model.metadata_mut().closed_lips_bias = recipe.closed_lips_bias;
+        model
+            .set_closed_lips_bias(recipe.closed_lips_bias)
+            .map_err(TrainError::Export)?;
     }
     write_atomically(&job.output, &model.to_bytes())?;
     Ok(TrainReport {

@@ -1,7 +1,7 @@
 //! Named training recipes: every hyper-parameter of a run, recorded in the model's provenance.
 
 use crate::error::TrainError;
-use mouthpiece_core::model::MAX_CLOSED_LIPS_BIAS;
+use mouthpiece_core::model::{closed_lips_bias_in_range, MAX_CLOSED_LIPS_BIAS};
 use mouthpiece_perturb::AugmentSpec;
 use serde::{Deserialize, Serialize};
 
@@ -236,7 +236,7 @@ impl Recipe {
         if !(self.phone_loss >= 0.0 && self.phone_loss.is_finite()) {
             return fail("phone_loss must be 0 or more");
         }
-        if self.closed_lips_bias.is_nan() || self.closed_lips_bias.abs() > MAX_CLOSED_LIPS_BIAS {
+        if !closed_lips_bias_in_range(self.closed_lips_bias) {
             return fail(&format!(
                 "closed_lips_bias must be within ±{MAX_CLOSED_LIPS_BIAS}"
             ));

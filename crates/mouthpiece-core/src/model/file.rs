@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use super::{
-    DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs, MAX_CLOSED_LIPS_BIAS,
-    MODEL_FORMAT, MODEL_FORMAT_VERSION,
+    closed_lips_bias_in_range, DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs,
+    MAX_CLOSED_LIPS_BIAS, MODEL_FORMAT, MODEL_FORMAT_VERSION,
 };
 
 const METADATA_KEY: &str = "mouthpiece";
@@ -188,7 +188,7 @@ impl Model {
                 w.directions()
             )));
         }
-        check_closed_lips_bias(m)?;
+        check_closed_lips_bias(m.closed_lips_bias, m)?;
         check_lengths(self)?;
         if let Some(d) = self.norm_std.iter().position(|&s| s <= 0.0) {
             return Err(ModelError::BadStd(d));
@@ -197,9 +197,9 @@ impl Model {
     }
 }
 
-pub(super) fn check_closed_lips_bias(m: &ModelMetadata) -> Result<(), ModelError> {
-    let bias = m.closed_lips_bias;
-    if bias.is_nan() || bias.abs() > MAX_CLOSED_LIPS_BIAS {
+/// Whether `bias` may be the closed-lips bias of the model `m` describes.
+pub(super) fn check_closed_lips_bias(bias: f32, m: &ModelMetadata) -> Result<(), ModelError> {
+    if !closed_lips_bias_in_range(bias) {
         return Err(ModelError::Inconsistent(format!(
             "closed_lips_bias {bias} is not within ±{MAX_CLOSED_LIPS_BIAS}"
         )));

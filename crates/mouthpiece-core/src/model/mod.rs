@@ -45,6 +45,12 @@ pub const MODEL_FORMAT_VERSION: u32 = 1;
 /// probability already shows closed lips almost wherever the model gives them a few percent.
 pub const MAX_CLOSED_LIPS_BIAS: f32 = 5.0;
 
+/// Whether `bias` may be a [`ModelMetadata::closed_lips_bias`]: within ±[`MAX_CLOSED_LIPS_BIAS`]
+/// (not NaN). The model file, the recipes and the command line all ask this.
+pub fn closed_lips_bias_in_range(bias: f32) -> bool {
+    bias.abs() <= MAX_CLOSED_LIPS_BIAS
+}
+
 /// The `viseme_set` of a phone model: silence and CMUdict's 39 phones ([`PHONE_CLASSES`]).
 pub const PHONE_SET_ID: &str = "arpabet40";
 
@@ -225,10 +231,8 @@ impl Model {
     /// Decides with `bias` as the closed-lips bias instead of the file's, or says why not (not
     /// within ±[`MAX_CLOSED_LIPS_BIAS`], or not a viseme model).
     pub fn set_closed_lips_bias(&mut self, bias: f32) -> Result<(), ModelError> {
-        let mut metadata = self.metadata.clone();
-        metadata.closed_lips_bias = bias;
-        file::check_closed_lips_bias(&metadata)?;
-        self.metadata = metadata;
+        file::check_closed_lips_bias(bias, &self.metadata)?;
+        self.metadata.closed_lips_bias = bias;
         Ok(())
     }
 

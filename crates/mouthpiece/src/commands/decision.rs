@@ -1,7 +1,7 @@
 //! The decision option of the commands that run a lip-sync model (`sync`, `live`, `eval`).
 
 use anyhow::Result;
-use mouthpiece_core::model::MAX_CLOSED_LIPS_BIAS;
+use mouthpiece_core::model::{closed_lips_bias_in_range, MAX_CLOSED_LIPS_BIAS};
 use mouthpiece_core::Model;
 
 use crate::exit::usage;
@@ -30,7 +30,7 @@ impl DecisionArgs {
 
 fn parse_bias(text: &str) -> Result<f32, String> {
     let bias: f32 = text.parse().map_err(|_| "not a number".to_string())?;
-    match bias.abs() <= MAX_CLOSED_LIPS_BIAS {
+    match closed_lips_bias_in_range(bias) {
         true => Ok(bias),
         false => Err(format!("not within ±{MAX_CLOSED_LIPS_BIAS}")),
     }
