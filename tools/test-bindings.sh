@@ -3,7 +3,7 @@
 # - the C library: installs it with tools/install-c.sh into a scratch prefix, compiles the C
 #   example (crates/mouthpiece-capi/examples/sync.c) with cc through pkg-config, shared and
 #   static, checks that its cues equal `mouthpiece sync --live-model`'s for the bundled clip
-#   (and `--dialog`'s with its script: transcript mode), and runs it under valgrind (create ->
+#   (and `--dialog`'s with a script: transcript mode), and runs it under valgrind (create ->
 #   push -> finish -> destroy, decoding and writing included; and transcript mode);
 # - the Python package: a virtualenv (target/bindings-venv) with the pinned maturin, pytest and
 #   NumPy of bindings/python/requirements-test.txt, the wheel built with maturin into the
@@ -16,7 +16,9 @@ root=$PWD
 target=${CARGO_TARGET_DIR:-$root/target}
 export CARGO_TARGET_DIR=$target
 clip=fixtures/librivox/austen-0870.flac
-script=fixtures/librivox/austen-0870.txt
+# The clip's script with a word its reader does not say: a stretch falls back (and is named in
+# a warning) whatever the phone models.
+script=fixtures/dialog/austen-0870-ad-lib.txt
 
 skip() {
   if [ -n "${MOUTHPIECE_CI:-}" ]; then

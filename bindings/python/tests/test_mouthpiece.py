@@ -155,6 +155,9 @@ def test_bad_input_is_an_exception_naming_the_problem(tmp_path):
 
 
 SCRIPT = CLIP.with_suffix(".txt")
+# The clip's script with a word its reader does not say: a stretch that falls back, whatever
+# the phone models.
+AD_LIB = CLIP.parent.parent / "dialog" / "austen-0870-ad-lib.txt"
 
 
 def test_a_dialog_gives_the_clis_transcript_cues_and_warnings(cli):
@@ -169,8 +172,13 @@ def test_a_dialog_gives_the_clis_transcript_cues_and_warnings(cli):
     assert mouthpiece.to_tsv(cues) == cli("sync", "--live-model", "-q", "--dialog", str(SCRIPT), str(CLIP))
     assert starts(cues) != starts(mouthpiece.sync(CLIP))
     assert starts(from_bytes) == starts(cues) and starts(from_array) == starts(cues)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ad_lib = AD_LIB.read_text(encoding="utf-8")
+        mouthpiece.sync(CLIP, dialog=ad_lib)
+        mouthpiece.sync(samples, sample_rate=rate, dialog=ad_lib)
     fell_back = [str(w.message) for w in caught if issubclass(w.category, mouthpiece.MouthpieceWarning)]
-    assert any(m.startswith(f"{CLIP.name}: ") and "does not fit the script" in m for m in fell_back), fell_back
+    assert any(m.startswith(f"{CLIP.name}: ") and "does not fit the script" in m and "banana" in m for m in fell_back), fell_back
     assert any(m.startswith("array: ") for m in fell_back), fell_back
     # Another language's script is refused whole: the audio-only cues, with a warning.
     with warnings.catch_warnings(record=True) as caught:

@@ -305,16 +305,23 @@ fn a_script_gives_transcript_mode_and_its_warnings() {
     let audio_only = take_string(audio_only);
     // NULL is no script: mp_sync_file's cues, no warnings.
     assert_eq!(sync(std::ptr::null()), (audio_only.clone(), String::new()));
-    // The clip's own script: other cues, and the stretches that fall back named.
-    let (cues, warnings) = sync(dialog.as_ptr());
+    // The clip's own script: other cues.
+    let (cues, _) = sync(dialog.as_ptr());
     assert_ne!(cues, audio_only);
+    // A word the speaker did not say: the stretch that falls back is named, one a line.
+    let ad_lib = fixtures.join("../dialog/austen-0870-ad-lib.txt");
+    let with_ad_lib = CString::new(std::fs::read_to_string(ad_lib).unwrap()).unwrap();
+    let (_, warnings) = sync(with_ad_lib.as_ptr());
     assert!(
         warnings
             .lines()
             .all(|l| l.starts_with("austen-0870.flac: ")),
         "{warnings}"
     );
-    assert!(warnings.contains("does not fit the script"), "{warnings}");
+    assert!(
+        warnings.contains("does not fit the script") && warnings.contains("banana"),
+        "{warnings}"
+    );
     // Another language's script is refused whole: the audio-only cues, and a warning.
     let wrong = CString::new("Guten Morgen, wie geht es dir heute? Ich bin müde.").unwrap();
     let (cues, warnings) = sync(wrong.as_ptr());

@@ -42,13 +42,30 @@ pub(crate) fn posteriors_with_tail(
     samples: &[f32],
     tail: usize,
 ) -> Result<Posteriors, FeatureConfigError> {
+    let (frames, steps) = feature_frames_with_tail(model, samples, tail)?;
+    Ok(posteriors_of_frames(model, frames, steps))
+}
+
+/// The raw feature frames [`posteriors`] runs `model` over for `samples`, and the steps they
+/// give rows for: the audio followed by d hops of silence. Models with the same feature
+/// configuration and temporal shift read the same frames, so an ensemble computes them once.
+pub fn feature_frames(
+    model: &Model,
+    samples: &[f32],
+) -> Result<(Vec<f32>, usize), FeatureConfigError> {
+    feature_frames_with_tail(model, samples, 0)
+}
+
+fn feature_frames_with_tail(
+    model: &Model,
+    samples: &[f32],
+    tail: usize,
+) -> Result<(Vec<f32>, usize), FeatureConfigError> {
     let config = &model.metadata().features;
-    let shift = model.shift();
     let steps = samples.len().div_ceil(config.hop) + tail;
     let mut padded = samples.to_vec();
-    padded.resize((steps + shift) * config.hop, 0.0);
-    let features = extract_features(config, &padded)?;
-    Ok(posteriors_of_frames(model, features.data, steps))
+    padded.resize((steps + model.shift()) * config.hop, 0.0);
+    Ok((extract_features(config, &padded)?.data, steps))
 }
 
 /// The probabilities `model` gives the first `steps` steps of `frames`: raw feature frames of

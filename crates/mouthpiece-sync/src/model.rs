@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use mouthpiece_core::{Model, ModelError, ModelOutputs};
 
-// `build.rs` embeds `models/default.safetensors`, `models/offline.safetensors` and
-// `models/phones.safetensors` when they exist at build time.
+// `build.rs` embeds `models/default.safetensors`, `models/offline.safetensors` and the phone
+// models `models/phones.safetensors`, `phones-2.safetensors`, … when they exist at build time.
 #[cfg(builtin_model)]
 const BUILTIN: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_MODEL")));
 #[cfg(not(builtin_model))]
@@ -19,10 +19,7 @@ const BUILTIN_OFFLINE: Option<&[u8]> =
 #[cfg(not(builtin_offline_model))]
 const BUILTIN_OFFLINE: Option<&[u8]> = None;
 
-#[cfg(builtin_phone_model)]
-const BUILTIN_PHONES: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_PHONE_MODEL")));
-#[cfg(not(builtin_phone_model))]
-const BUILTIN_PHONES: Option<&[u8]> = None;
+include!(concat!(env!("OUT_DIR"), "/builtin_phones.rs"));
 
 /// Why a model could not be had.
 #[derive(Debug, thiserror::Error)]
@@ -99,11 +96,15 @@ pub fn load_model(path: Option<&Path>) -> Result<Model, ModelSourceError> {
     load(path, ModelOutputs::Visemes)
 }
 
-/// Loads transcript mode's phone models: each file of `paths`, or the built-in one when there
-/// are none.
+/// Loads transcript mode's phone models: each file of `paths`, or when there are none the
+/// built-in ones (an ensemble: the aligner reads the mean of their probabilities).
 pub fn load_phone_models(paths: &[PathBuf]) -> Result<Vec<Model>, ModelSourceError> {
     match paths {
-        [] => Ok(vec![load(None, ModelOutputs::Phones)?]),
+        [] if BUILTIN_PHONES.is_empty() => Err(ModelSourceError::NoBuiltin(ModelOutputs::Phones)),
+        [] => BUILTIN_PHONES
+            .iter()
+            .map(|bytes| builtin_from(bytes, ModelOutputs::Phones))
+            .collect(),
         _ => paths
             .iter()
             .map(|path| load(Some(path), ModelOutputs::Phones))
@@ -121,27 +122,22 @@ pub fn builtin_model() -> Result<Model, ModelSourceError> {
 /// build has no offline model.
 pub fn load_file_model(path: Option<&Path>, live: bool) -> Result<Model, ModelSourceError> {
     match (path, BUILTIN_OFFLINE) {
-        (None, Some(bytes)) if !live => {
-            Model::from_bytes(bytes).map_err(|detail| ModelSourceError::BuiltinCorrupt {
-                outputs: ModelOutputs::Visemes,
-                detail,
-            })
-        }
+        (None, Some(bytes)) if !live => builtin_from(bytes, ModelOutputs::Visemes),
         _ => load_model(path),
     }
+}
+
+fn builtin_from(bytes: &[u8], outputs: ModelOutputs) -> Result<Model, ModelSourceError> {
+    Model::from_bytes(bytes).map_err(|detail| ModelSourceError::BuiltinCorrupt { outputs, detail })
 }
 
 fn load(path: Option<&Path>, wanted: ModelOutputs) -> Result<Model, ModelSourceError> {
     let Some(path) = path else {
         let builtin = match wanted {
             ModelOutputs::Visemes => BUILTIN,
-            ModelOutputs::Phones => BUILTIN_PHONES,
+            ModelOutputs::Phones => BUILTIN_PHONES.first().copied(),
         };
-        let bytes = builtin.ok_or(ModelSourceError::NoBuiltin(wanted))?;
-        return Model::from_bytes(bytes).map_err(|detail| ModelSourceError::BuiltinCorrupt {
-            outputs: wanted,
-            detail,
-        });
+        return builtin_from(builtin.ok_or(ModelSourceError::NoBuiltin(wanted))?, wanted);
     };
     let bytes = std::fs::read(path).map_err(|detail| ModelSourceError::Read {
         path: path.to_path_buf(),

@@ -12,7 +12,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use mouthpiece_align::{align, recognise, AlignConfig, Alignment, PhonePosteriors, Script};
-use mouthpiece_core::posteriors::{posteriors, Posteriors};
+use mouthpiece_core::posteriors::{feature_frames, posteriors, posteriors_of_frames, Posteriors};
 use mouthpiece_core::{Model, Viseme};
 use mouthpiece_io::audio::TARGET_RATE;
 use mouthpiece_io::cues::CueTrack;
@@ -149,12 +149,20 @@ fn with_posteriors(
     Ok(then(&posteriors))
 }
 
-/// The mean of the phone models' probabilities for every step of `samples`.
+/// The mean of the phone models' probabilities for every step of `samples`. Members with the
+/// first one's feature configuration and temporal shift reuse its feature frames.
 fn mean_posteriors(models: &[Model], samples: &[f32]) -> Result<Posteriors, String> {
     let (first, rest) = models.split_first().ok_or("no phone model given")?;
-    let mut mean = posteriors(first, samples).map_err(|e| e.to_string())?;
+    let (frames, steps) = feature_frames(first, samples).map_err(|e| e.to_string())?;
+    let same_frames = |m: &Model| {
+        m.metadata().features == first.metadata().features && m.shift() == first.shift()
+    };
+    let mut mean = posteriors_of_frames(first, frames.clone(), steps);
     for model in rest {
-        let p = posteriors(model, samples).map_err(|e| e.to_string())?;
+        let p = match same_frames(model) {
+            true => posteriors_of_frames(model, frames.clone(), steps),
+            false => posteriors(model, samples).map_err(|e| e.to_string())?,
+        };
         if (p.classes, p.frames) != (mean.classes, mean.frames) {
             return Err(format!(
                 "the phone models disagree: {} × {} probabilities against {} × {}",

@@ -34,6 +34,12 @@ fn script_of(id: &str) -> Script {
     mouthpiece_sync::read_script(&fixture(&format!("{id}.txt"))).unwrap()
 }
 
+/// austen-0870's script with a word the reader does not say ("how much banana there"): a
+/// stretch that must fall back whatever the phone models.
+fn ad_lib_script() -> Script {
+    mouthpiece_sync::read_script(&fixture("../dialog/austen-0870-ad-lib.txt")).unwrap()
+}
+
 struct Models {
     visemes: Model,
     phones: Vec<Model>,
@@ -84,10 +90,9 @@ fn fallback_frames(t: &Transcribed, frames: usize) -> Vec<usize> {
 fn the_audio_only_model_runs_only_around_the_stretches_that_fall_back() {
     let models = models();
     let clip = decoded("austen-0870");
-    let (t, asked, shares) = recorded(&models, &script_of("austen-0870"), &clip);
+    let (t, asked, shares) = recorded(&models, &ad_lib_script(), &clip);
     let frames = clip.frame_count(Fps::from(24));
     let falling = fallback_frames(&t, frames);
-    // The built-in models find four short stretches here that do not fit ("john", "how", …).
     assert!(!falling.is_empty(), "{:?}", t.alignment.notes);
     assert!(falling.len() < frames / 2);
     assert!(!asked.is_empty());
@@ -116,7 +121,7 @@ fn the_audio_only_model_runs_only_around_the_stretches_that_fall_back() {
     // The default runner is this one.
     let options = SyncOptions::default();
     let dialog = Dialog {
-        script: &script_of("austen-0870"),
+        script: &ad_lib_script(),
         phone_models: &models.phones,
     };
     assert_eq!(

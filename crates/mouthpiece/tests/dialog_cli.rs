@@ -32,6 +32,19 @@ fn with_builtin_phone_model(args: &[&str]) -> Option<Output> {
     Some(out)
 }
 
+/// The built-in phone models' files: `models/phones.safetensors`, then `phones-2`, … while
+/// they exist (what build.rs embeds).
+fn builtin_phone_model_files() -> Vec<PathBuf> {
+    let models = fixtures().join("../models");
+    (1..)
+        .map(|k| match k {
+            1 => models.join("phones.safetensors"),
+            _ => models.join(format!("phones-{k}.safetensors")),
+        })
+        .take_while(|p| p.exists())
+        .collect()
+}
+
 /// The arguments of `mouthpiece sync CLIP --dialog SCRIPT --phones PHONES`.
 fn phones_args<'a>(clip: &'a Path, script: &'a Path, phones: &'a Path) -> [&'a str; 6] {
     [
@@ -241,20 +254,26 @@ fn phone_models_given_twice_are_averaged_and_each_is_checked() {
         return;
     };
     assert!(builtin.status.success(), "{}", stderr(&builtin));
-    // The built-in phone model's file twice: the mean of a model with itself is the model.
-    let phones = fixtures().join("../models/phones.safetensors");
-    let twice = run(&[&sync[..], &["--phone-model", arg(&phones)].repeat(2)].concat());
+    // The built-in ensemble is the mean of its member files (models/phones.safetensors,
+    // phones-2.safetensors, …) given in order.
+    let members = builtin_phone_model_files();
+    let given: Vec<&str> = members
+        .iter()
+        .flat_map(|m| ["--phone-model", arg(m)])
+        .collect();
+    let explicit = run(&[&sync[..], &given].concat());
+    assert!(explicit.status.success(), "{}", stderr(&explicit));
+    assert_eq!(explicit.stdout, builtin.stdout);
+    // The mean of a model with itself is the model.
+    let phones = &members[0];
+    let once = run(&[&sync[..], &["--phone-model", arg(phones)]].concat());
+    let twice = run(&[&sync[..], &["--phone-model", arg(phones)].repeat(2)].concat());
     assert!(twice.status.success(), "{}", stderr(&twice));
-    assert_eq!(twice.stdout, builtin.stdout);
+    assert_eq!(twice.stdout, once.stdout);
     let visemes = fixtures().join("../models/default.safetensors");
     let mixed = run(&[
         &sync[..],
-        &[
-            "--phone-model",
-            arg(&phones),
-            "--phone-model",
-            arg(&visemes),
-        ],
+        &["--phone-model", arg(phones), "--phone-model", arg(&visemes)],
     ]
     .concat());
     assert_eq!(mixed.status.code(), Some(1));

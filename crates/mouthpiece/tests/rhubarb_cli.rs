@@ -643,11 +643,15 @@ fn the_log_file_gets_the_entries_of_its_level() {
 #[test]
 fn the_dialog_file_gives_syncs_transcript_cues_with_rising_progress() {
     let tmp = tempfile::tempdir().unwrap();
-    // austen-0870 has stretches that fall back (the audio-only model runs around them),
-    // austen-0880 fits its script everywhere (it does not run at all).
-    for id in ["austen-0870", "austen-0880"] {
+    // austen-0870 given a word its reader does not say has a stretch that falls back (the
+    // audio-only model runs around it), austen-0880 fits its script everywhere (it does not
+    // run at all).
+    for (id, script) in [
+        ("austen-0870", "dialog/austen-0870-ad-lib.txt"),
+        ("austen-0880", "librivox/austen-0880.txt"),
+    ] {
         let input = common::fixtures().join(format!("librivox/{id}.flac"));
-        let script = common::fixtures().join(format!("librivox/{id}.txt"));
+        let script = common::fixtures().join(script);
         let args = [
             "-f",
             "tsv",
