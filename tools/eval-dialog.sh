@@ -7,7 +7,7 @@
 #   another  each file given another sentence's script (the fallback must hold).
 # The sync batch summaries give the speed (one core: RAYON_NUM_THREADS=1; "× real time"
 # includes decoding, the engine, the phone model and the alignment).
-#   MODEL=VISEME_MODEL tools/eval-dialog.sh [--phone-model FILE]
+#   MODEL=VISEME_MODEL tools/eval-dialog.sh [--phone-model FILE]...   (once per model of an ensemble)
 # Held-out figures need models trained without the dev speakers: MODEL names the audio-only
 # viseme model (tools/train-default-model.sh writes target/default-model/trainsplit.safetensors;
 # the built-in model has heard TF2 and SM2), --phone-model a train-split phone model. Without

@@ -143,7 +143,7 @@ pub(crate) fn viseme_set(name: &str) -> PyResult<VisemeSet> {
 /// `MouthpieceWarning`s; a truncated file is refused unless `allow_incomplete`.
 ///
 /// `dialog` is the text of the clip's script (a `str`, or UTF-8 `bytes`): transcript mode, as
-/// `mouthpiece sync --dialog` runs it with the built-in phone model. The mouths follow the
+/// `mouthpiece sync --dialog` runs it with the built-in phone models. The mouths follow the
 /// script's phones where the audio fits them and come from `model` elsewhere; the script's
 /// warnings (guessed words, stretches that did not fit) are `MouthpieceWarning`s too.
 #[pyfunction]

@@ -177,7 +177,7 @@ enum MpStatus mp_sync_file(const struct MpModel *model,
                            char **out);
 
 // mp_sync_file in transcript mode: `dialog` is the text of the clip's script (UTF-8,
-// NUL-terminated; NULL: none, which is mp_sync_file), aligned with the built-in phone model
+// NUL-terminated; NULL: none, which is mp_sync_file), aligned with the built-in phone models
 // as `mouthpiece sync --dialog` aligns it. The mouths follow the script's phones where the
 // audio fits them and come from `model` elsewhere (everywhere, when the script does not fit
 // the audio at all). A script that is not UTF-8 fails with MP_STATUS_SCRIPT. `warnings` NULL

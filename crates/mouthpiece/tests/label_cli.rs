@@ -82,7 +82,7 @@ fn labels_are_phones_near_the_forced_alignment_and_train_reads_them() {
         "phones read without a script: {:.1}% of steps",
         100.0 * agreement
     );
-    // 62.9% with the built-in phone model, which has not heard these voices (2026-12-18);
+    // 64.7% with the built-in phone models, which have not heard these voices (2026-12-24);
     // guessing the commonest phone everywhere gets about a tenth.
     assert!(agreement >= 0.55, "{:.1}% of steps", 100.0 * agreement);
 

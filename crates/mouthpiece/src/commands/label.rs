@@ -24,7 +24,7 @@ use crate::progress::progress_bar;
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
-    "mouthpiece label voices/ -o voices-labelled/                  the built-in phone model's reading",
+    "mouthpiece label voices/ -o voices-labelled/                  the built-in phone models' reading",
     "mouthpiece label voices/ --phone-model a.safetensors --phone-model b.safetensors -o out/",
     "mouthpiece train corpus/ out/ -o my.safetensors               then train on both"
 ))]
@@ -36,7 +36,7 @@ pub struct LabelArgs {
     /// `<rel>.<ext>`, for each input.
     #[arg(long, short = 'o', value_name = "OUT_DIR")]
     output: PathBuf,
-    /// The phone model that reads the phones (default: the built-in one); given more than
+    /// The phone model that reads the phones (default: the built-in ones); given more than
     /// once, the mean of the models' probabilities.
     #[arg(long, value_name = "FILE")]
     phone_model: Vec<PathBuf>,

@@ -99,7 +99,7 @@ pub struct SyncArgs {
     /// cue file.
     #[arg(long, value_name = "FILE|tsv|textgrid")]
     phones: Option<PathBuf>,
-    /// The phone model transcript mode aligns with (default: the built-in phone model); given
+    /// The phone model transcript mode aligns with (default: the built-in ones); given
     /// more than once, the mean of the models' probabilities.
     #[arg(long, value_name = "FILE")]
     phone_model: Vec<PathBuf>,
