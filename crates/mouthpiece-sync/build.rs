@@ -8,6 +8,9 @@ use std::path::{Path, PathBuf};
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let models = manifest.join("../../models");
+    // The folder, not each file: a file that does not exist would rerun this script (and
+    // rebuild the crate) on every build, and adding a model to the folder must rebuild.
+    println!("cargo:rerun-if-changed={}", models.display());
     for (file, cfg, env) in [
         ("default", "builtin_model", "MOUTHPIECE_BUILTIN_MODEL"),
         (
@@ -17,7 +20,6 @@ fn main() {
         ),
     ] {
         let model = models.join(format!("{file}.safetensors"));
-        println!("cargo:rerun-if-changed={}", model.display());
         println!("cargo::rustc-check-cfg=cfg({cfg})");
         if model.exists() {
             println!("cargo:rustc-cfg={cfg}");
@@ -39,8 +41,6 @@ fn write_phone_models(models: &Path) {
             _ => format!("phones-{k}.safetensors"),
         };
         let path = models.join(name);
-        // Watched even when absent, so that adding the next member rebuilds.
-        println!("cargo:rerun-if-changed={}", path.display());
         if !path.exists() {
             break;
         }
