@@ -1,7 +1,9 @@
 //! Embeds the built-in models that exist at build time: `models/default.safetensors` (the live
-//! lip-sync model), `models/offline.safetensors` (the offline one, for files) and the transcript
-//! aligner's phone models, `models/phones.safetensors` then `phones-2`, `phones-3`, … for as
-//! long as they exist (an ensemble: the aligner reads the mean of their probabilities).
+//! lip-sync model) and the phone models that recognise phones in files and align scripts,
+//! `models/phones.safetensors` then `phones-2`, `phones-3`, … for as long as they exist (an
+//! ensemble: recognition and the aligner read the mean of their probabilities).
+//! `models/offline.safetensors`, the bidirectional lip-sync model, is not embedded: it teaches
+//! the live model (`tools/train-default-model.sh`), and files are lip-synced by recognition.
 
 use std::path::{Path, PathBuf};
 
@@ -11,23 +13,14 @@ fn main() {
     // The folder, not each file: a file that does not exist would rerun this script (and
     // rebuild the crate) on every build, and adding a model to the folder must rebuild.
     println!("cargo:rerun-if-changed={}", models.display());
-    for (file, cfg, env) in [
-        ("default", "builtin_model", "MOUTHPIECE_BUILTIN_MODEL"),
-        (
-            "offline",
-            "builtin_offline_model",
-            "MOUTHPIECE_BUILTIN_OFFLINE_MODEL",
-        ),
-    ] {
-        let model = models.join(format!("{file}.safetensors"));
-        println!("cargo::rustc-check-cfg=cfg({cfg})");
-        if model.exists() {
-            println!("cargo:rustc-cfg={cfg}");
-            println!(
-                "cargo:rustc-env={env}={}",
-                model.canonicalize().unwrap().display()
-            );
-        }
+    let live = models.join("default.safetensors");
+    println!("cargo::rustc-check-cfg=cfg(builtin_model)");
+    if live.exists() {
+        println!("cargo:rustc-cfg=builtin_model");
+        println!(
+            "cargo:rustc-env=MOUTHPIECE_BUILTIN_MODEL={}",
+            live.canonicalize().unwrap().display()
+        );
     }
     write_phone_models(&models);
 }

@@ -90,8 +90,10 @@ def test_a_48k_stream_matches_the_48k_array():
 
 
 def test_an_offline_model_file_syncs_files_as_the_cli_does(cli):
-    offline = mouthpiece.Model.load(ROOT / "models" / "offline.safetensors")
-    assert mouthpiece.to_tsv(mouthpiece.sync(CLIP, model=offline)) == cli("sync", "-q", str(CLIP))
+    path = ROOT / "models" / "offline.safetensors"
+    offline = mouthpiece.Model.load(path)
+    expected = cli("sync", "-q", "-m", str(path), str(CLIP))
+    assert mouthpiece.to_tsv(mouthpiece.sync(CLIP, model=offline)) == expected
     with pytest.raises(mouthpiece.MouthpieceError, match="offline"):
         mouthpiece.LipSync(model=offline)
 

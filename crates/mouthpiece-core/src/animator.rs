@@ -85,26 +85,42 @@ pub fn animate(
     fps: u32,
     style: AnimatorStyle,
 ) -> Result<VisemeTrack, UnknownPhone> {
+    let duration = intervals.last().map_or(0.0, |i| i.end);
+    let n = (duration * fps as f64) as usize;
+    Ok(VisemeTrack {
+        fps,
+        frames: animate_frames(intervals, n, fps as f64, style)?,
+    })
+}
+
+/// The visemes of `frame_count` frames at `fps` (any rate: NTSC ones too) for `intervals`
+/// (sorted, contiguous): each frame shows the phone under its centre, frames past the last
+/// interval its viseme, and no interval at all is rest. [`animate`] with as many frames as
+/// the intervals cover.
+pub fn animate_frames(
+    intervals: &[PhoneInterval],
+    frame_count: usize,
+    fps: f64,
+    style: AnimatorStyle,
+) -> Result<Vec<Viseme>, UnknownPhone> {
     let labels: Vec<&str> = intervals.iter().map(|i| i.label.as_str()).collect();
     let mut visemes = phone_sequence_visemes(&labels)?;
+    if visemes.is_empty() {
+        return Ok(vec![Viseme::REST; frame_count]);
+    }
     if style == AnimatorStyle::Smooth {
         bridge_short_pauses(intervals, &mut visemes, 0.2);
     }
-    let duration = intervals.last().map_or(0.0, |i| i.end);
-    let n = (duration * fps as f64) as usize;
-    let mut frames = Vec::with_capacity(n);
+    let mut frames = Vec::with_capacity(frame_count);
     let mut j = 0;
-    for k in 0..n {
-        let centre = (k as f64 + 0.5) / fps as f64;
+    for k in 0..frame_count {
+        let centre = (k as f64 + 0.5) / fps;
         while j + 1 < intervals.len() && intervals[j].end <= centre {
             j += 1;
         }
         frames.push(visemes[j]);
     }
-    Ok(VisemeTrack {
-        fps,
-        frames: merge_short_runs(&frames, style.min_run()),
-    })
+    Ok(merge_short_runs(&frames, style.min_run()))
 }
 
 /// Pauses between two spoken phones that are shorter than `max_s` keep the viseme before them.
@@ -203,6 +219,25 @@ mod tests {
         // Step centres 5, 15 … 95 ms; frame 0 is [0, 41.7) ms, frame 1 [41.7, 83.3) ms.
         let steps = track.upsample_to_steps(10);
         assert_eq!(steps, [Ah, Ah, Ah, Ah, M, M, M, M, Neutral, Neutral]);
+    }
+
+    #[test]
+    fn frames_at_any_rate_and_past_the_phones() {
+        let phones = ivs(&[(0.0, 0.1, "AA1"), (0.1, 0.2, "M"), (0.2, 0.3, "")]);
+        let at_24 = animate(&phones, 24, AnimatorStyle::Default).unwrap().frames;
+        assert_eq!(
+            animate_frames(&phones, at_24.len(), 24.0, AnimatorStyle::Default).unwrap(),
+            at_24
+        );
+        // 29.97 fps: centres 16.7, 50.1, 83.4, 116.8 … ms; past 0.3 s the last phone (rest).
+        let ntsc = animate_frames(&phones, 12, 30_000.0 / 1001.0, AnimatorStyle::Default).unwrap();
+        assert_eq!(ntsc[..3], [Ah, Ah, Ah]);
+        assert_eq!(ntsc[3..6], [M, M, M]);
+        assert!(ntsc[9..].iter().all(|&v| v == Neutral));
+        assert_eq!(
+            animate_frames(&[], 3, 24.0, AnimatorStyle::Default).unwrap(),
+            [Neutral; 3]
+        );
     }
 
     #[test]

@@ -9,6 +9,8 @@
 //!   [`CueTrack`](mouthpiece_io::CueTrack) in a chosen mouth chart; or decoded whole
 //!   ([`decode_stream`] → [`Decoded`]) for work that reads all of it first, as transcript mode
 //!   does, then lip-synced with [`sync_frames`] and [`Decoded::track`].
+//! - [`recognition`]: lip sync by phone recognition, the default for files
+//!   ([`sync_recognised`]): the phones the phone models hear, rule-animated.
 //! - [`transcript`]: transcript mode, a decoded clip and its script ([`sync_transcript`]): the
 //!   script's phones where the audio fits them, the audio-only model over the stretches that
 //!   fall back.
@@ -18,14 +20,18 @@
 
 pub mod model;
 pub mod pipeline;
+pub mod recognition;
 pub mod transcript;
 
-pub use model::{builtin_model, load_file_model, load_model, load_phone_models, ModelSourceError};
+pub use model::{
+    builtin_model, load_file_engine, load_model, load_phone_models, FileEngine, ModelSourceError,
+};
 pub use pipeline::{
     decode_buffer, decode_file, decode_stream, first_bad_sample, frame_cue_starts, sync_buffer,
     sync_file, sync_frames, sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
 };
+pub use recognition::sync_recognised;
 pub use transcript::{
-    read_script, recognise_phones, script_from_utf8, sync_transcript, sync_transcript_with,
-    warnings, Dialog, Transcribed, FALLBACK_MARGIN_S,
+    read_script, recognise_phones, script_from_utf8, sync_transcript, sync_transcript_recognised,
+    sync_transcript_with, warnings, Dialog, Transcribed, FALLBACK_MARGIN_S,
 };

@@ -1,23 +1,19 @@
 //! The models a lip sync runs: a model file, or one built into the library. Lip-sync (viseme)
-//! models are live (they stream: `live`, the engine) or offline (bidirectional: files only, the
-//! default of `sync`); phone models are transcript mode's acoustics.
+//! models are live (they stream: `live`, the engine) or offline (bidirectional: files only);
+//! phone models are the acoustics of phone recognition (the default for files) and of
+//! transcript mode. [`FileEngine`] is what lip-syncs a file.
 
 use std::path::{Path, PathBuf};
 
-use mouthpiece_core::{Model, ModelError, ModelOutputs};
+use mouthpiece_core::fps::SUPPORTED_FPS;
+use mouthpiece_core::{check_runnable, EngineConfig, EngineError, Model, ModelError, ModelOutputs};
 
-// `build.rs` embeds `models/default.safetensors`, `models/offline.safetensors` and the phone
-// models `models/phones.safetensors`, `phones-2.safetensors`, … when they exist at build time.
+// `build.rs` embeds `models/default.safetensors` and the phone models
+// `models/phones.safetensors`, `phones-2.safetensors`, … when they exist at build time.
 #[cfg(builtin_model)]
 const BUILTIN: Option<&[u8]> = Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_MODEL")));
 #[cfg(not(builtin_model))]
 const BUILTIN: Option<&[u8]> = None;
-
-#[cfg(builtin_offline_model)]
-const BUILTIN_OFFLINE: Option<&[u8]> =
-    Some(include_bytes!(env!("MOUTHPIECE_BUILTIN_OFFLINE_MODEL")));
-#[cfg(not(builtin_offline_model))]
-const BUILTIN_OFFLINE: Option<&[u8]> = None;
 
 include!(concat!(env!("OUT_DIR"), "/builtin_phones.rs"));
 
@@ -117,14 +113,40 @@ pub fn builtin_model() -> Result<Model, ModelSourceError> {
     load(None, ModelOutputs::Visemes)
 }
 
-/// The model for lip-syncing files: the model file at `path`; else the built-in offline model
-/// (`models/offline.safetensors` at build time), unless `live` asks for the live one or the
-/// build has no offline model.
-pub fn load_file_model(path: Option<&Path>, live: bool) -> Result<Model, ModelSourceError> {
-    match (path, BUILTIN_OFFLINE) {
-        (None, Some(bytes)) if !live => builtin_from(bytes, ModelOutputs::Visemes),
-        _ => load_model(path),
+/// What lip-syncs a file (`sync`, `rhubarb`).
+#[derive(Debug)]
+pub enum FileEngine {
+    /// Phone recognition ([`crate::sync_recognised`]): the phones these models hear, the mean
+    /// of their probabilities, rule-animated. The default.
+    Recognition(Vec<Model>),
+    /// A lip-sync model: a model file (live or offline), or the built-in live model.
+    Visemes(Box<Model>),
+}
+
+impl FileEngine {
+    /// Whether the engine runs with `config`: a lip-sync model the engine can run
+    /// ([`check_runnable`]), or recognition at a supported frame rate.
+    pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
+        match self {
+            FileEngine::Visemes(model) => check_runnable(model, config),
+            FileEngine::Recognition(_) if SUPPORTED_FPS.contains(&config.fps) => Ok(()),
+            FileEngine::Recognition(_) => Err(EngineError::Fps(config.fps)),
+        }
     }
+}
+
+/// The engine for lip-syncing files: the lip-sync model file `model`; else the built-in live
+/// model if `live` asks for it; else phone recognition with the phone model files
+/// `phone_models`, or the built-in ones (a build without them runs its live model).
+pub fn load_file_engine(
+    model: Option<&Path>,
+    live: bool,
+    phone_models: &[PathBuf],
+) -> Result<FileEngine, ModelSourceError> {
+    if model.is_some() || live || (phone_models.is_empty() && BUILTIN_PHONES.is_empty()) {
+        return load_model(model).map(|model| FileEngine::Visemes(Box::new(model)));
+    }
+    load_phone_models(phone_models).map(FileEngine::Recognition)
 }
 
 fn builtin_from(bytes: &[u8], outputs: ModelOutputs) -> Result<Model, ModelSourceError> {

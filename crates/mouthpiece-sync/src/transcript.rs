@@ -18,6 +18,7 @@ use mouthpiece_io::audio::TARGET_RATE;
 use mouthpiece_io::cues::CueTrack;
 
 use crate::pipeline::{sync_frames, Decoded, SyncError, SyncOptions};
+use crate::recognition::recognised_frames;
 
 /// Audio-only context either side of a stretch that falls back, in seconds. A window's first
 /// and last frames differ from a whole-file run's: the input's gain control starts afresh (its
@@ -41,15 +42,16 @@ pub struct Dialog<'a> {
     pub phone_models: &'a [Model],
 }
 
-/// A clip lip-synced with its script.
+/// A clip lip-synced through its phones: with its script, or from the phones heard
+/// ([`crate::sync_recognised`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transcribed {
     /// The viseme of every output frame.
     pub frames: Vec<Viseme>,
     /// The cue track of the frames in the options' chart.
     pub track: CueTrack,
-    /// The aligned words and phones (for `--phones`), the stretches that fell back, and the
-    /// notes: the script's (unknown words, stage directions) and the alignment's (each
+    /// The aligned words and phones (for `--phones`; the recognised phones and no words
+    /// without a script), the stretches that fell back, and the notes: the script's (unknown words, stage directions) and the alignment's (each
     /// stretch that fell back, a script refused). [`warnings`] words them.
     pub alignment: Alignment,
 }
@@ -118,6 +120,33 @@ pub fn sync_transcript_with(
     })
 }
 
+/// Lip-syncs `decoded` with its script, the stretches that fall back (and the whole file
+/// where the script is refused) animated from the phones the phone models hear
+/// ([`crate::sync_recognised`], whose cues a refused script gives byte for byte). One pass
+/// of the phone models serves both. Whole frame rates only.
+pub fn sync_transcript_recognised(
+    dialog: Dialog<'_>,
+    decoded: &Decoded,
+    options: &SyncOptions,
+) -> Result<Transcribed, SyncError> {
+    let fps = options
+        .fps
+        .as_whole()
+        .ok_or(SyncError::TranscriptFps(options.fps))?;
+    let config = AlignConfig::default();
+    let (alignment, heard) = with_posteriors(dialog.phone_models, decoded, |posteriors| {
+        let aligned = align(dialog.script, posteriors, &config);
+        (aligned, recognise(posteriors, &config))
+    })?;
+    let frame_count = decoded.frame_count(options.fps);
+    let frames = alignment.visemes(&recognised_frames(&heard, frame_count, options.fps), fps);
+    Ok(Transcribed {
+        track: decoded.track(options, &frames),
+        frames,
+        alignment,
+    })
+}
+
 /// Aligns the script to the decoded audio through the phone model.
 fn align_samples(dialog: Dialog<'_>, decoded: &Decoded) -> Result<Alignment, SyncError> {
     with_posteriors(dialog.phone_models, decoded, |posteriors| {
@@ -134,11 +163,11 @@ pub fn recognise_phones(phone_models: &[Model], decoded: &Decoded) -> Result<Ali
 }
 
 /// Runs `then` on the mean phone posteriors of the decoded audio.
-fn with_posteriors(
+fn with_posteriors<T>(
     phone_models: &[Model],
     decoded: &Decoded,
-    then: impl FnOnce(&PhonePosteriors<'_>) -> Alignment,
-) -> Result<Alignment, SyncError> {
+    then: impl FnOnce(&PhonePosteriors<'_>) -> T,
+) -> Result<T, SyncError> {
     let unusable = |detail: String| SyncError::PhoneModel {
         audio: decoded.sound_file.clone(),
         detail,

@@ -11,7 +11,7 @@ use mouthpiece_core::{Fps, Model, Viseme};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{cues_to_string, CueFormat, WriteOptions};
 use mouthpiece_sync::{
-    decode_stream, load_file_model, load_phone_models, sync_file, sync_frames, sync_transcript,
+    builtin_model, decode_stream, load_phone_models, sync_file, sync_frames, sync_transcript,
     sync_transcript_with, Decoded, Dialog, SyncError, SyncOptions, Transcribed, FALLBACK_MARGIN_S,
 };
 
@@ -47,7 +47,7 @@ struct Models {
 
 fn models() -> Models {
     Models {
-        visemes: load_file_model(None, false).unwrap(),
+        visemes: builtin_model().unwrap(),
         phones: load_phone_models(&[]).unwrap(),
     }
 }

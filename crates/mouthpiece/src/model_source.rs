@@ -5,16 +5,17 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use mouthpiece_core::Model;
+use mouthpiece_sync::FileEngine;
 
 /// Loads the lip-sync model `path`, or the built-in one when `path` is `None`.
 pub fn load_model(path: Option<&Path>) -> Result<Model> {
     Ok(mouthpiece_sync::load_model(path)?)
 }
 
-/// Loads the model for files (`sync`, `rhubarb`): `path`, or the built-in offline model unless
-/// `live` asks for the live one ([`mouthpiece_sync::load_file_model`]).
-pub fn load_file_model(path: Option<&Path>, live: bool) -> Result<Model> {
-    Ok(mouthpiece_sync::load_file_model(path, live)?)
+/// Loads the engine for files (`sync`, `rhubarb`): the lip-sync model `path`, the built-in
+/// live model if `live`, else phone recognition ([`mouthpiece_sync::load_file_engine`]).
+pub fn load_file_engine(path: Option<&Path>, live: bool, phones: &[PathBuf]) -> Result<FileEngine> {
+    Ok(mouthpiece_sync::load_file_engine(path, live, phones)?)
 }
 
 /// Loads transcript mode's phone models: each of `paths`, or the built-in one when there are

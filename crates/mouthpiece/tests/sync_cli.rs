@@ -289,17 +289,19 @@ fn ntsc_rates_are_written_on_their_exact_frame_grid() {
     assert_eq!(sync("29.97", "dat"), expected.join("\n") + "\n");
 }
 
-/// `sync` runs the built-in offline model when the build has one, `sync --live-model` the live
-/// model, whose cues are those of `live --input FILE --fast`; `info` tells them apart.
+/// `sync` recognises the phones with the built-in phone models when the build has them (the
+/// cues of naming their files), `sync --live-model` runs the live model, whose cues are those
+/// of `live --input FILE --fast`, and `-m` a lip-sync model file; `info` tells them apart.
 #[test]
-fn sync_runs_the_offline_model_and_the_live_one_on_request() {
-    let offline_info = mouthpiece(&["info", "--offline", "--json"]);
-    let json: serde_json::Value = serde_json::from_slice(&offline_info.stdout).unwrap_or_default();
-    if json["kind"] != "offline" {
-        eprintln!("skipped: no offline model is built into this binary");
+fn sync_recognises_phones_and_runs_the_live_model_on_request() {
+    let phones_info = mouthpiece(&["info", "--phones", "--json"]);
+    let members: Vec<serde_json::Value> =
+        serde_json::from_slice(&phones_info.stdout).unwrap_or_default();
+    if members.is_empty() {
+        eprintln!("skipped: no phone model is built into this binary");
         return;
     }
-    assert_eq!(json["latency_ms"], serde_json::Value::Null);
+    assert!(members.iter().all(|m| m["kind"] == "phones"), "{members:?}");
     let live_info: serde_json::Value =
         serde_json::from_slice(&mouthpiece(&["info", "--json"]).stdout).unwrap();
     assert_eq!(live_info["kind"], "live");
@@ -310,17 +312,31 @@ fn sync_runs_the_offline_model_and_the_live_one_on_request() {
         assert!(out.status.success(), "{}", stderr(&out));
         String::from_utf8(out.stdout).unwrap()
     };
-    let offline = cues(&[]);
+    let recognised = cues(&[]);
+    let member_files: Vec<PathBuf> = (1..=members.len())
+        .map(|k| match k {
+            1 => models.join("phones.safetensors"),
+            _ => models.join(format!("phones-{k}.safetensors")),
+        })
+        .collect();
+    let named: Vec<&str> = member_files
+        .iter()
+        .flat_map(|f| ["--phone-model", arg(f)])
+        .collect();
+    assert_eq!(recognised, cues(&named));
     let live = cues(&["--live-model"]);
-    assert_eq!(
-        offline,
-        cues(&["-m", arg(&models.join("offline.safetensors"))])
-    );
     assert_eq!(
         live,
         cues(&["-m", arg(&models.join("default.safetensors"))])
     );
-    assert_ne!(offline, live);
+    assert_ne!(recognised, live);
+    let offline = cues(&["-m", arg(&models.join("offline.safetensors"))]);
+    assert_ne!(offline, recognised);
+    assert_fails_with(
+        &mouthpiece(&["sync", arg(&clip), "--closed-lips", "1"]),
+        2,
+        "phone recognition has none",
+    );
 
     let out = mouthpiece(&["live", "--input", arg(&clip), "--fast", "--json", "--quiet"]);
     assert!(out.status.success(), "{}", stderr(&out));

@@ -10,70 +10,104 @@ use clap::Args;
 use mouthpiece_core::filter::NOISE_FILTER_LOOKAHEAD;
 use serde_json::{Map, Value};
 
-use crate::model_source::{describe_source, load_file_model, load_model};
+use mouthpiece_core::{Model, ModelOutputs};
+
+use crate::model_source::{describe_source, load_model, load_phone_models};
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
     "mouthpiece info                      the built-in live model: data, recipe, latency, licence",
-    "mouthpiece info --offline            the built-in offline model (the default of sync)",
+    "mouthpiece info --phones             the built-in phone models (sync recognises with them)",
     "mouthpiece info -m my.safetensors --json"
 ))]
 pub struct InfoArgs {
-    /// Model file (default: the built-in live model).
+    /// Lip-sync model file (default: the built-in live model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
-    /// The built-in offline model (what `sync` and `rhubarb` use unless told otherwise).
+    /// The built-in phone models: what `sync` and `rhubarb` recognise phones with unless told
+    /// otherwise, and what transcript mode aligns scripts with.
     #[arg(long, conflicts_with = "model")]
-    offline: bool,
-    /// Print everything as JSON, the provenance as the model file stores it.
+    phones: bool,
+    /// Print everything as JSON, the provenance as the model file stores it (with --phones, a
+    /// list, one entry per model).
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(args: InfoArgs) -> Result<ExitCode> {
-    let model = match args.offline {
-        true => load_file_model(None, false)?,
-        false => load_model(args.model.as_deref())?,
+    if !args.phones {
+        let model = load_model(args.model.as_deref())?;
+        let source = describe_source(args.model.as_deref());
+        return print(&describe(&model, &source, args.json)?);
+    }
+    let models = load_phone_models(&[])?;
+    let sources: Vec<String> = (1..=models.len())
+        .map(|k| format!("built-in phone model {k} of {}", models.len()))
+        .collect();
+    if args.json {
+        let list: Vec<Value> = models
+            .iter()
+            .zip(&sources)
+            .map(|(model, source)| json_of(model, source))
+            .collect();
+        return print(&format!("{}\n", serde_json::to_string_pretty(&list)?));
+    }
+    let reports: Result<Vec<String>> = models
+        .iter()
+        .zip(&sources)
+        .map(|(model, source)| describe(model, source, false))
+        .collect();
+    print(&reports?.join("\n"))
+}
+
+/// The model as JSON: where it came from, its kind, its metadata, its latency.
+fn json_of(model: &Model, source: &str) -> Value {
+    let meta = model.metadata();
+    let latency = match kind(model) {
+        "live" => serde_json::json!({
+            "total": model.latency_ms(),
+            "feature_lookahead": meta.features.lookahead_ms(),
+            "temporal_shift": meta.shift as f64 * model.step_ms(),
+            "noise_filter": NOISE_FILTER_LOOKAHEAD as f64 * model.step_ms(),
+        }),
+        _ => Value::Null,
     };
-    let source = match (args.offline, model.is_offline()) {
-        (true, true) => "built-in offline".to_string(),
-        (true, false) => "built-in (this build has no offline model)".to_string(),
-        (false, _) => describe_source(args.model.as_deref()),
-    };
+    serde_json::json!({
+        "source": source,
+        "kind": kind(model),
+        "metadata": meta,
+        "latency_ms": latency,
+    })
+}
+
+/// The report `info` prints about `model` (as JSON with `json`).
+fn describe(model: &Model, source: &str, json: bool) -> Result<String> {
+    if json {
+        return Ok(format!(
+            "{}\n",
+            serde_json::to_string_pretty(&json_of(model, source))?
+        ));
+    }
     let meta = model.metadata();
     let features = &meta.features;
     let lookahead = features.lookahead_ms();
     let shift_ms = meta.shift as f64 * model.step_ms();
     let filter_ms = NOISE_FILTER_LOOKAHEAD as f64 * model.step_ms();
-    if args.json {
-        let latency = match model.is_offline() {
-            true => Value::Null,
-            false => serde_json::json!({
-                "total": model.latency_ms(),
-                "feature_lookahead": lookahead,
-                "temporal_shift": shift_ms,
-                "noise_filter": filter_ms,
-            }),
-        };
-        let value = serde_json::json!({
-            "source": source,
-            "kind": kind(model.is_offline()),
-            "metadata": meta,
-            "latency_ms": latency,
-        });
-        return print(&format!("{}\n", serde_json::to_string_pretty(&value)?));
-    }
     let mut out = String::new();
     writeln!(out, "model:        {source}")?;
-    writeln!(out, "kind:         {}", kind_line(model.is_offline()))?;
+    writeln!(out, "kind:         {}", kind_line(model))?;
     writeln!(
         out,
         "format:       {} v{}",
         meta.format, meta.format_version
     )?;
+    let classes = match kind(model) {
+        "phones" => "phones:",
+        _ => "visemes:",
+    };
     writeln!(
         out,
-        "visemes:      {} ({})",
+        "{classes:<14}{} ({})",
         meta.viseme_set,
         meta.visemes.join(" ")
     )?;
@@ -120,24 +154,29 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
         writeln!(out, "              (delay the audio by this much, plus processing and buffering, to keep lips in sync)")?;
     }
     write_provenance(&mut out, &meta.provenance)?;
-    print(&out)
+    Ok(out)
 }
 
-/// `live` or `offline`, as `--json` reports it.
-fn kind(offline: bool) -> &'static str {
-    if offline {
-        "offline"
-    } else {
-        "live"
+/// `live`, `offline` or `phones`, as `--json` reports it.
+fn kind(model: &Model) -> &'static str {
+    match (model.outputs(), model.is_offline()) {
+        (ModelOutputs::Phones, _) => "phones",
+        (ModelOutputs::Visemes, true) => "offline",
+        (ModelOutputs::Visemes, false) => "live",
     }
 }
 
 /// What a model of this kind is for.
-fn kind_line(offline: bool) -> &'static str {
-    if offline {
-        "offline: reads whole files, both ways (sync and rhubarb by default); cannot stream"
-    } else {
-        "live: streams (live, sync --live-model, the Python and C streaming interfaces)"
+fn kind_line(model: &Model) -> &'static str {
+    match kind(model) {
+        "phones" => {
+            "phones: hears the phones of whole files (sync and rhubarb by default, which \
+             animate them by rule; transcript mode's aligner)"
+        }
+        "offline" => {
+            "offline lip-sync model: reads whole files, both ways (sync -m); cannot stream"
+        }
+        _ => "live: streams (live, sync --live-model, the Python and C streaming interfaces)",
     }
 }
 

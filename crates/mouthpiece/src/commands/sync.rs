@@ -9,20 +9,21 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use mouthpiece_core::{check_runnable, EngineConfig, Fps, Model, Viseme, VisemeSet};
+use mouthpiece_core::{EngineConfig, Fps, Model, Viseme, VisemeSet};
 use mouthpiece_io::audio::{stream_audio, stream_reader, AudioError, AudioInfo};
 use mouthpiece_io::corpus::AUDIO_EXTENSIONS;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 use mouthpiece_sync::{
-    decode_stream, read_script, sync_stream, sync_transcript, warnings, Decoded, Dialog, SyncError,
-    SyncOptions, Synced,
+    decode_stream, read_script, sync_recognised, sync_stream, sync_transcript,
+    sync_transcript_recognised, warnings, Decoded, Dialog, FileEngine, SyncError, SyncOptions,
+    Synced,
 };
 use rayon::prelude::*;
 
 use crate::commands::decision::DecisionArgs;
 use crate::exit::usage;
 use crate::fps::parse_fps;
-use crate::model_source::{load_file_model, load_phone_models};
+use crate::model_source::{load_file_engine, load_phone_models};
 use crate::progress::progress_bar;
 use mouthpiece::transcript;
 use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
@@ -56,14 +57,14 @@ pub struct SyncArgs {
     /// needs -f dat and a letter chart (--set rhubarb or toonboom).
     #[arg(long)]
     dat_preston_blair: bool,
-    /// Model file (default: the built-in offline model, which reads each whole file; see
-    /// --live-model).
+    /// Lip-sync model file (default: phone recognition: the built-in phone models hear each
+    /// whole file's phones, which the rule animator animates; see --live-model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
     #[command(flatten)]
     decision: DecisionArgs,
     /// Use the built-in live model (the one `live` streams with, 122.5 ms of lookahead: the
-    /// cues equal `live --input FILE --fast`'s) instead of the offline one.
+    /// cues equal `live --input FILE --fast`'s) instead of phone recognition.
     #[arg(long, conflicts_with = "model")]
     live_model: bool,
     /// Output file (one input; `-` is standard output) or folder (created if missing; needed
@@ -99,8 +100,8 @@ pub struct SyncArgs {
     /// cue file.
     #[arg(long, value_name = "FILE|tsv|textgrid")]
     phones: Option<PathBuf>,
-    /// The phone model transcript mode aligns with (default: the built-in ones); given
-    /// more than once, the mean of the models' probabilities.
+    /// The phone model that recognises the phones and aligns scripts (default: the built-in
+    /// ones); given more than once, the mean of the models' probabilities.
     #[arg(long, value_name = "FILE")]
     phone_model: Vec<PathBuf>,
 }
@@ -135,35 +136,21 @@ pub fn run(args: SyncArgs) -> Result<ExitCode> {
     check_transcript_inputs(&args, &inputs)?;
     let targets = plan_targets(&args, format, inputs)?;
     let jobs = plan_transcripts(&args, targets)?;
-    let model = args
-        .decision
-        .apply(load_file_model(args.model.as_deref(), args.live_model)?)?;
-    let phone_models = match args.dialog.is_some() || args.dialog_auto {
-        true => Some(load_phone_models(&args.phone_model)?),
-        false => None,
-    };
+    let engines = load_engines(&args)?;
     let options = SyncOptions {
         fps: args.fps,
         set: args.set,
         allow_incomplete: args.allow_incomplete,
     };
-    let engine = EngineConfig {
-        fps: args.fps,
-        input_rate: mouthpiece_io::audio::TARGET_RATE,
-    };
-    // A model the engine cannot run fails once, before any file is decoded.
-    check_runnable(&model, engine)?;
     let started = Instant::now();
     let progress = progress_bar(jobs.len(), args.quiet);
     let audio_seconds = AtomicUsize::new(0);
     let results: Vec<Result<()>> = jobs
         .par_iter()
         .map(|job| {
-            let phone_models = phone_models.as_deref();
-            let result =
-                sync_one(&args, format, &model, &options, job, phone_models).map(|seconds| {
-                    audio_seconds.fetch_add((seconds * 1000.0) as usize, Ordering::Relaxed);
-                });
+            let result = sync_one(&args, format, &engines, &options, job).map(|seconds| {
+                audio_seconds.fetch_add((seconds * 1000.0) as usize, Ordering::Relaxed);
+            });
             progress.inc(1);
             result
         })
@@ -242,8 +229,13 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
              --dialog-auto)",
         ));
     }
-    if !args.phone_model.is_empty() && args.dialog.is_none() && !args.dialog_auto && !args.quiet {
-        eprintln!("warning: --phone-model has no effect without --dialog or --dialog-auto");
+    let lip_sync_model = args.model.is_some() || args.live_model;
+    let transcript = args.dialog.is_some() || args.dialog_auto;
+    if !args.phone_model.is_empty() && lip_sync_model && !transcript && !args.quiet {
+        eprintln!(
+            "warning: --phone-model has no effect with --model or --live-model unless --dialog \
+             or --dialog-auto gives scripts"
+        );
     }
     if args.dat_preston_blair && format != CueFormat::Dat && !args.quiet {
         eprintln!(
@@ -433,16 +425,59 @@ fn stream_source(
     }
 }
 
+/// What lip-syncs the inputs: the file engine, and in transcript mode the phone models that
+/// align the scripts (recognition's own, or loaded beside a lip-sync model).
+struct Engines {
+    file: FileEngine,
+    script_phones: Vec<Model>,
+}
+
+impl Engines {
+    fn script_phones(&self) -> &[Model] {
+        match &self.file {
+            FileEngine::Recognition(phones) => phones,
+            FileEngine::Visemes(_) => &self.script_phones,
+        }
+    }
+}
+
+/// Loads the engines once, before any file is decoded: a lip-sync model the engine cannot run,
+/// or a decision option the engine does not have, fails here.
+fn load_engines(args: &SyncArgs) -> Result<Engines> {
+    let transcript = args.dialog.is_some() || args.dialog_auto;
+    let file = match load_file_engine(args.model.as_deref(), args.live_model, &args.phone_model)? {
+        FileEngine::Recognition(_) if args.decision.closed_lips.is_some() => {
+            return Err(usage(
+                "--closed-lips biases a lip-sync model's decision, and phone recognition has \
+                 none: add --live-model (or --model FILE)",
+            ))
+        }
+        FileEngine::Visemes(model) => FileEngine::Visemes(Box::new(args.decision.apply(*model)?)),
+        recognition => recognition,
+    };
+    file.check_runnable(EngineConfig {
+        fps: args.fps,
+        input_rate: mouthpiece_io::audio::TARGET_RATE,
+    })?;
+    let script_phones = match (&file, transcript) {
+        (FileEngine::Visemes(_), true) => load_phone_models(&args.phone_model)?,
+        _ => Vec::new(),
+    };
+    Ok(Engines {
+        file,
+        script_phones,
+    })
+}
+
 /// Lip-syncs one file (the pipeline of `mouthpiece_sync`, which the bindings run too), in
 /// transcript mode re-animated from the script where it fits, and writes its cues; returns the
 /// audio's duration in seconds. Nothing is written until the whole file has decoded cleanly.
 fn sync_one(
     args: &SyncArgs,
     format: CueFormat,
-    model: &Model,
+    engines: &Engines,
     options: &SyncOptions,
     job: &Job,
-    phone_models: Option<&[Model]>,
 ) -> Result<f64> {
     let (source, target) = (&job.source, &job.target);
     let sound_file = match source {
@@ -453,31 +488,51 @@ fn sync_one(
             .unwrap_or_default(),
     };
     let decode = |on_block: &mut dyn FnMut(&[f32])| stream_source(source, on_block);
-    let synced = match (phone_models, &job.script) {
-        (Some(phone_models), Some(script)) => {
-            let decoded = complete(decode_stream(options, sound_file, decode))?;
-            print_warnings(args, &decoded.audio.warnings);
-            let scripts = (script.as_path(), job.phones.as_ref());
-            let models = (model, phone_models);
-            let track = transcribe(args, models, scripts, source, &decoded, options)?;
+    let transcript = args.dialog.is_some() || args.dialog_auto;
+    if transcript && job.script.is_none() && !args.quiet {
+        let script = source_script(source).unwrap_or_default();
+        eprintln!(
+            "warning: {}",
+            transcript::no_script_note(&source_name(source), &script)
+        );
+    }
+    let decoded = || -> Result<Decoded> {
+        let decoded = complete(decode_stream(options, sound_file.clone(), decode))?;
+        print_warnings(args, &decoded.audio.warnings);
+        Ok(decoded)
+    };
+    let synced = match (&engines.file, &job.script) {
+        (FileEngine::Visemes(model), None) => {
+            let synced = complete(sync_stream(model, options, sound_file.clone(), decode))?;
+            print_warnings(args, &synced.audio.warnings);
+            synced
+        }
+        (FileEngine::Recognition(phone_models), None) => {
+            let decoded = decoded()?;
             Synced {
-                track,
+                track: sync_recognised(phone_models, &decoded, options)?.track,
                 audio: decoded.audio,
             }
         }
-        (phone_models, _) => {
-            let synced = complete(sync_stream(model, options, sound_file, decode))?;
-            print_warnings(args, &synced.audio.warnings);
-            if phone_models.is_some() && !args.quiet {
-                let script = source_script(source).unwrap_or_default();
-                eprintln!(
-                    "warning: {}",
-                    transcript::no_script_note(&source_name(source), &script)
-                );
+        (_, Some(script)) => {
+            let decoded = decoded()?;
+            let scripts = (script.as_path(), job.phones.as_ref());
+            Synced {
+                track: transcribe(args, engines, scripts, source, &decoded, options)?,
+                audio: decoded.audio,
             }
-            synced
         }
     };
+    write_synced(args, format, target, synced)
+}
+
+/// Writes one input's cues to its target; returns the audio's duration in seconds.
+fn write_synced(
+    args: &SyncArgs,
+    format: CueFormat,
+    target: &Target,
+    synced: Synced,
+) -> Result<f64> {
     let options = WriteOptions {
         dat_fps: args.fps,
         dat_preston_blair: args.dat_preston_blair,
@@ -652,11 +707,12 @@ fn print_warnings(args: &SyncArgs, warnings: &[String]) {
     }
 }
 
-/// Transcript mode for one decoded file ([`sync_transcript`]): prints the notes as warnings,
-/// writes the phones if asked, and returns the track.
+/// Transcript mode for one decoded file ([`sync_transcript_recognised`], or with a lip-sync
+/// model [`sync_transcript`]): prints the notes as warnings, writes the phones if asked, and
+/// returns the track.
 fn transcribe(
     args: &SyncArgs,
-    (model, phone_models): (&Model, &[Model]),
+    engines: &Engines,
     (script_path, phones): (&Path, Option<&(PathBuf, PhoneFormat)>),
     source: &Source,
     decoded: &Decoded,
@@ -665,9 +721,12 @@ fn transcribe(
     let script = read_script(script_path)?;
     let dialog = Dialog {
         script: &script,
-        phone_models,
+        phone_models: engines.script_phones(),
     };
-    let transcribed = sync_transcript(model, dialog, decoded, options)?;
+    let transcribed = match &engines.file {
+        FileEngine::Recognition(_) => sync_transcript_recognised(dialog, decoded, options)?,
+        FileEngine::Visemes(model) => sync_transcript(model, dialog, decoded, options)?,
+    };
     let alignment = &transcribed.alignment;
     if !args.quiet {
         let script_name = script_path.display().to_string();

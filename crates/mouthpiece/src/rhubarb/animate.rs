@@ -5,12 +5,14 @@ use std::time::{Duration, Instant};
 
 use mouthpiece_core::fps::supported_fps_list;
 use mouthpiece_core::{
-    check_runnable, sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme,
-    VisemeEvent,
+    sync_samples, EngineConfig, EngineError, Fps, LipSync, Model, Viseme, VisemeEvent,
 };
-use mouthpiece_io::audio::{stream_audio, AudioInfo};
+use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
-use mouthpiece_sync::{sync_transcript_with, warnings, Decoded, Dialog, SyncError, SyncOptions};
+use mouthpiece_sync::{
+    sync_recognised, sync_transcript_recognised, sync_transcript_with, warnings, Decoded, Dialog,
+    FileEngine, SyncError, SyncOptions,
+};
 
 use super::cli::{Settings, Target};
 use super::log::Logger;
@@ -26,7 +28,7 @@ const MIN_REPORTED_SPAN: Duration = Duration::from_millis(1500);
 fn engine_config(
     settings: &Settings,
     dat_fps: Fps,
-    model: &Model,
+    engine: &FileEngine,
     log: &mut Logger,
 ) -> Result<EngineConfig, String> {
     let config = |fps| EngineConfig {
@@ -34,7 +36,7 @@ fn engine_config(
         input_rate: mouthpiece_io::audio::TARGET_RATE,
     };
     if settings.format == CueFormat::Dat && dat_fps != Fps::from(24) {
-        match check_runnable(model, config(dat_fps)) {
+        match engine.check_runnable(config(dat_fps)) {
             Err(EngineError::Fps(fps)) => log.warn(format!(
                 "the engine animates at {} fps; the {fps} fps DAT frames are taken from a 24 \
                  fps animation",
@@ -44,7 +46,7 @@ fn engine_config(
         }
     }
     let config = config(Fps::from(24));
-    check_runnable(model, config).map_err(|e| e.to_string())?;
+    engine.check_runnable(config).map_err(|e| e.to_string())?;
     Ok(config)
 }
 
@@ -79,42 +81,66 @@ fn animate_frames(
     Ok(frames)
 }
 
-/// Transcript mode's frames ([`sync_transcript_with`]): the audio-only model runs only over
-/// the stretches that fall back, and progress rises with the alignment and with each of them.
+/// The frames of phone recognition ([`sync_recognised`]), which reads the whole file, then
+/// reports.
+fn recognised_frames(
+    phone_models: &[Model],
+    config: EngineConfig,
+    decoded: &Decoded,
+    log: &mut Logger,
+    pace: Option<Instant>,
+) -> Result<Vec<Viseme>, String> {
+    let options = SyncOptions {
+        fps: config.fps,
+        ..SyncOptions::default()
+    };
+    let recognised = sync_recognised(phone_models, decoded, &options).map_err(|e| e.to_string())?;
+    (1..100).for_each(|percent| report(log, percent, pace));
+    Ok(recognised.frames)
+}
+
+/// Transcript mode's frames: with recognition ([`sync_transcript_recognised`]) the phone
+/// models' one pass serves the script and the stretches that fall back; with a lip-sync model
+/// ([`sync_transcript_with`]) it runs only over those stretches, and progress rises with the
+/// alignment and with each of them.
 fn transcript_frames(
     settings: &Settings,
-    model: &Model,
+    engine: &FileEngine,
     config: EngineConfig,
     dialog: Dialog<'_>,
-    (samples, audio): (Vec<f32>, &AudioInfo),
+    decoded: &Decoded,
     log: &mut Logger,
     pace: Option<Instant>,
 ) -> Result<Vec<Viseme>, String> {
     let input = settings.input.display().to_string();
-    let decoded = Decoded {
-        audio: audio.clone(),
-        samples,
-        sound_file: input.clone(),
-    };
     let options = SyncOptions {
         fps: config.fps,
         ..SyncOptions::default()
     };
     let mut reported = 0;
     // Each whole percent below 100 once, in order (100 is reported when the file is written).
-    let progress = |share: f64| {
+    let mut progress = |share: f64| {
         let percent = ((share * 99.0) as u32).min(99);
         for p in reported + 1..=percent {
             report(log, p, pace);
         }
         reported = reported.max(percent);
     };
-    let audio_only = |range: std::ops::Range<usize>| -> Result<Vec<Viseme>, SyncError> {
-        let events = sync_samples(model, config, &decoded.samples[range])?;
-        Ok(events.iter().map(|e| e.viseme).collect())
-    };
-    let transcribed = sync_transcript_with(dialog, &decoded, &options, progress, audio_only)
-        .map_err(|e| e.to_string())?;
+    let transcribed = match engine {
+        FileEngine::Recognition(_) => {
+            let transcribed = sync_transcript_recognised(dialog, decoded, &options);
+            progress(1.0);
+            transcribed
+        }
+        FileEngine::Visemes(model) => {
+            let audio_only = |range: std::ops::Range<usize>| -> Result<Vec<Viseme>, SyncError> {
+                let events = sync_samples(model, config, &decoded.samples[range])?;
+                Ok(events.iter().map(|e| e.viseme).collect())
+            };
+            sync_transcript_with(dialog, decoded, &options, progress, audio_only)
+        }
+    }
+    .map_err(|e| e.to_string())?;
     let dialog_file = settings.dialog_file.as_deref().unwrap_or(Path::new(""));
     for warning in warnings(
         &transcribed.alignment,
@@ -131,7 +157,7 @@ fn transcript_frames(
 pub fn animate(
     settings: &Settings,
     target: Target,
-    model: &Model,
+    engine: &FileEngine,
     dialog: Option<Dialog<'_>>,
     log: &mut Logger,
 ) -> Result<Vec<u8>, String> {
@@ -151,7 +177,7 @@ pub fn animate(
         log.warn(warning.clone());
     }
     report(log, 0, pace);
-    let config = engine_config(settings, target.dat_fps, model, log)?;
+    let config = engine_config(settings, target.dat_fps, engine, log)?;
     let shapes = target.shapes;
     let fps = config.fps;
     let dialog = match (dialog, fps.as_whole()) {
@@ -164,25 +190,33 @@ pub fn animate(
         }
         (dialog, _) => dialog,
     };
-    let frames = match dialog {
-        Some(dialog) => transcript_frames(
-            settings,
-            model,
-            config,
-            dialog,
-            (samples, &audio),
-            log,
-            pace,
-        )?,
-        None => animate_frames(model, config, &samples, log, pace)?,
+    let decoded = Decoded {
+        audio,
+        samples,
+        sound_file: settings.input.display().to_string(),
+    };
+    let frames = match (dialog, engine) {
+        (Some(dialog), _) => {
+            transcript_frames(settings, engine, config, dialog, &decoded, log, pace)?
+        }
+        (None, FileEngine::Recognition(phone_models)) => {
+            recognised_frames(phone_models, config, &decoded, log, pace)?
+        }
+        (None, FileEngine::Visemes(model)) => {
+            animate_frames(model, config, &decoded.samples, log, pace)?
+        }
     };
     report(log, 100, pace);
-    let starts = if audio.silent {
+    let starts = if decoded.audio.silent {
         vec![(0.0, shapes.rest())]
     } else {
         mouthpiece_sync::frame_cue_starts(&frames, fps, |v| shapes.shape(v))
     };
-    let track = CueTrack::from_starts(sound_file(&settings.input), audio.duration_s, starts);
+    let track = CueTrack::from_starts(
+        sound_file(&settings.input),
+        decoded.audio.duration_s,
+        starts,
+    );
     write(&track, settings, target)
 }
 

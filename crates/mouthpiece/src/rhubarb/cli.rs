@@ -22,9 +22,9 @@ pub const USAGE: &str = "rhubarb  [-r <pocketSphinx|phonetic>] [-f <dat|tsv|xml|
 /// `--help`'s options, in Rhubarb's order, with what each does in Mouthpiece.
 const OPTIONS: &str = "\
 -r <pocketSphinx|phonetic>, --recognizer <pocketSphinx|phonetic>
-        The dialog recognizer. Mouthpiece has no speech recognizer: both values run its
-        built-in LSTM model (or the model file named by MOUTHPIECE_MODEL), which reads the
-        mouth shapes from the audio itself.
+        The dialog recognizer. Both values run Mouthpiece's phone recognizer: its built-in
+        phone models (or the file named by MOUTHPIECE_PHONE_MODEL) hear the phones, which its
+        rules animate; MOUTHPIECE_MODEL names a lip-sync model file to run instead.
 -f <dat|tsv|xml|json>, --exportFormat <dat|tsv|xml|json>
         The export format (default tsv), byte-compatible with Rhubarb's.
 --datFrameRate <number>

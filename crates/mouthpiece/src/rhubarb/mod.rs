@@ -21,18 +21,19 @@ use std::process::ExitCode;
 use cli::{Refusal, Request, Settings};
 use log::{Entry, Logger, Style};
 
-use crate::model_source::{load_file_model, load_phone_models};
-use mouthpiece_sync::{read_script, Dialog};
+use crate::model_source::{describe_source, load_file_engine, load_phone_models};
+use mouthpiece_sync::{read_script, Dialog, FileEngine};
 
 /// The Rhubarb release whose command line this answers.
 pub const RHUBARB_VERSION: &str = "1.14.0";
 
-/// Names another model file for the `rhubarb` executable, whose command line has no place
-/// for one (integrations pass only Rhubarb's options).
+/// Names a lip-sync model file for the `rhubarb` executable to run instead of recognising
+/// phones, where its command line has no place for one (integrations pass only Rhubarb's
+/// options).
 pub const MODEL_VARIABLE: &str = "MOUTHPIECE_MODEL";
 
-/// The environment variable naming the phone model `--dialogFile` aligns with (default: the
-/// built-in one).
+/// The environment variable naming the phone model that recognises the phones and that
+/// `--dialogFile` aligns with (default: the built-in ones).
 pub const PHONE_MODEL_VARIABLE: &str = "MOUTHPIECE_PHONE_MODEL";
 
 /// Who is answering, where Rhubarb names itself.
@@ -120,24 +121,32 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
     log.debug(format!("Running as {}.", app()));
     let processing = |detail: String| format!("Error processing file {input}.\n{detail}");
     let model_path = std::env::var_os(MODEL_VARIABLE).map(PathBuf::from);
-    let model =
-        load_file_model(model_path.as_deref(), false).map_err(|e| processing(format!("{e:#}")))?;
-    log.info(format!(
-        "Recognizer {}: Mouthpiece has no speech recognizer; the mouths come from its {} \
-         model, which reads them from the audio.",
-        settings.recognizer,
-        crate::model_source::describe_source(model_path.as_deref())
-    ));
-    let script = match &settings.dialog_file {
-        Some(path) => Some(read_script(path).map_err(|e| processing(format!("{e:#}")))?),
-        None => None,
-    };
     let phone_model_paths: Vec<PathBuf> = std::env::var_os(PHONE_MODEL_VARIABLE)
         .map(PathBuf::from)
         .into_iter()
         .collect();
-    let phone_models = match &script {
-        Some(_) => match load_phone_models(&phone_model_paths) {
+    let engine = load_file_engine(model_path.as_deref(), false, &phone_model_paths)
+        .map_err(|e| processing(format!("{e:#}")))?;
+    log.info(match &engine {
+        FileEngine::Recognition(_) => format!(
+            "Recognizer {}: Mouthpiece recognises the phones with its {} phone model and \
+             animates them by its rules.",
+            settings.recognizer,
+            describe_source(phone_model_paths.first().map(PathBuf::as_path))
+        ),
+        FileEngine::Visemes(_) => format!(
+            "Recognizer {}: the mouths come from the {} lip-sync model, which reads them from \
+             the audio.",
+            settings.recognizer,
+            describe_source(model_path.as_deref())
+        ),
+    });
+    let script = match &settings.dialog_file {
+        Some(path) => Some(read_script(path).map_err(|e| processing(format!("{e:#}")))?),
+        None => None,
+    };
+    let script_phones = match (&script, &engine) {
+        (Some(_), FileEngine::Visemes(_)) => match load_phone_models(&phone_model_paths) {
             Ok(models) => Some(models),
             // A client that passes a script must still get its mouths.
             Err(e) => {
@@ -147,17 +156,20 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
                 None
             }
         },
-        None => None,
+        _ => None,
+    };
+    let phone_models = match &engine {
+        FileEngine::Recognition(phones) => Some(phones.as_slice()),
+        FileEngine::Visemes(_) => script_phones.as_deref(),
     };
     let dialog = phone_models
-        .as_deref()
         .zip(script.as_ref())
         .map(|(phone_models, script)| Dialog {
             script,
             phone_models,
         });
     log.info("Starting animation.");
-    let bytes = animate::animate(settings, target, &model, dialog, log).map_err(&processing)?;
+    let bytes = animate::animate(settings, target, &engine, dialog, log).map_err(&processing)?;
     log.info("Done animating.");
     match &settings.output {
         Some(path) => std::fs::write(path, &bytes)

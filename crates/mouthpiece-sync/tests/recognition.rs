@@ -1,0 +1,105 @@
+//! Phone recognition, the default for files, through the library: the rule animator's
+//! mouths of the phones heard, at every frame rate; in transcript mode the stretches that fall
+//! back take them, and a script refused whole gives them byte for byte.
+
+use std::path::{Path, PathBuf};
+
+use mouthpiece_align::Script;
+use mouthpiece_core::{Fps, Viseme};
+use mouthpiece_io::audio::stream_audio;
+use mouthpiece_sync::{
+    builtin_model, decode_stream, load_phone_models, read_script, sync_recognised, sync_transcript,
+    sync_transcript_recognised, Decoded, Dialog, SyncOptions,
+};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/librivox")
+        .join(name)
+}
+
+fn decoded(id: &str) -> Decoded {
+    let path = fixture(&format!("{id}.flac"));
+    decode_stream(&SyncOptions::default(), format!("{id}.flac"), |on_block| {
+        stream_audio(&path, on_block)
+    })
+    .unwrap()
+}
+
+fn script_of(id: &str) -> Script {
+    read_script(&fixture(&format!("{id}.txt"))).unwrap()
+}
+
+#[test]
+fn recognition_animates_the_phones_heard_at_every_rate() {
+    let phones = load_phone_models(&[]).unwrap();
+    let clip = decoded("austen-0880");
+    for fps in [Fps::from(24), Fps::ntsc(30), Fps::from(60)] {
+        let options = SyncOptions {
+            fps,
+            ..SyncOptions::default()
+        };
+        let heard = sync_recognised(&phones, &clip, &options).unwrap();
+        assert_eq!(heard.frames.len(), clip.frame_count(fps), "{fps}");
+        assert!(heard.alignment.words.is_empty());
+        assert!(heard.alignment.phones.len() > 20, "{fps}");
+        let shown = |v: Viseme| heard.frames.iter().filter(|&&f| f == v).count();
+        assert!(shown(Viseme::REST) < heard.frames.len() / 2, "{fps}");
+        assert!(shown(Viseme::M) > 0, "{fps}: the clip has closed lips");
+        assert_eq!(heard, sync_recognised(&phones, &clip, &options).unwrap());
+    }
+}
+
+#[test]
+fn a_script_refused_whole_gives_the_recognised_cues() {
+    let phones = load_phone_models(&[]).unwrap();
+    let clip = decoded("austen-0870");
+    let options = SyncOptions::default();
+    let heard = sync_recognised(&phones, &clip, &options).unwrap();
+    for script in [script_of("austen-0930"), Script::parse(" \n")] {
+        let dialog = Dialog {
+            script: &script,
+            phone_models: &phones,
+        };
+        let t = sync_transcript_recognised(dialog, &clip, &options).unwrap();
+        assert!(!t.alignment.fallback.is_empty(), "{:?}", t.alignment.notes);
+        assert_eq!(t.frames, heard.frames);
+        assert_eq!(t.track, heard.track);
+    }
+}
+
+#[test]
+fn a_script_that_fits_needs_no_fallback_engine() {
+    let phones = load_phone_models(&[]).unwrap();
+    let live = builtin_model().unwrap();
+    let clip = decoded("austen-0880");
+    let script = script_of("austen-0880");
+    let dialog = Dialog {
+        script: &script,
+        phone_models: &phones,
+    };
+    let options = SyncOptions::default();
+    let recognised = sync_transcript_recognised(dialog, &clip, &options).unwrap();
+    assert!(recognised.alignment.fallback.is_empty());
+    assert_eq!(
+        recognised,
+        sync_transcript(&live, dialog, &clip, &options).unwrap()
+    );
+}
+
+#[test]
+fn transcript_mode_with_recognition_refuses_rates_that_are_not_whole() {
+    let phones = load_phone_models(&[]).unwrap();
+    let clip = decoded("austen-0880");
+    let script = script_of("austen-0880");
+    let dialog = Dialog {
+        script: &script,
+        phone_models: &phones,
+    };
+    let options = SyncOptions {
+        fps: Fps::ntsc(30),
+        ..SyncOptions::default()
+    };
+    let err = sync_transcript_recognised(dialog, &clip, &options).unwrap_err();
+    assert!(err.to_string().contains("whole frame rates"), "{err}");
+}
