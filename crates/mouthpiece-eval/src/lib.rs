@@ -6,7 +6,8 @@
 //!
 //! - [`score`]: per-frame counts of one file ([`score_tracks`]) and their sums.
 //! - [`evaluate`]: the full streaming engine (feature extraction, LSTM, output filter) on every
-//!   file of a corpus, in parallel, plus any other systems' cue files side by side.
+//!   file of a corpus, in parallel, plus any other systems' cue files side by side; or any
+//!   other [`LipSyncer`] (phone recognition, which `mouthpiece-sync` has) in its place.
 //! - [`report`]: text tables, confusion matrices, JSON and confusion heat maps (PNG, drawn by
 //!   `mouthpiece-plot`).
 
@@ -90,10 +91,32 @@ pub struct ConditionError {
     pub error: PerturbError,
 }
 
+/// What the evaluation runs on each file's audio: a lip-sync model through the streaming
+/// engine ([`Model`]'s implementation), or anything else that turns 16 kHz samples into one
+/// viseme per frame.
+pub trait LipSyncer: Sync {
+    /// Fails, before any file is decoded, when it cannot run with `config`.
+    fn check(&self, config: EngineConfig) -> Result<(), EngineError>;
+    /// The viseme of every frame at `config.fps` that starts within `samples` (at
+    /// `config.input_rate`); an error is a sentence without the file's name.
+    fn frames(&self, config: EngineConfig, samples: &[f32]) -> Result<Vec<Viseme>, String>;
+}
+
+impl LipSyncer for Model {
+    fn check(&self, config: EngineConfig) -> Result<(), EngineError> {
+        check_runnable(self, config)
+    }
+
+    fn frames(&self, config: EngineConfig, samples: &[f32]) -> Result<Vec<Viseme>, String> {
+        let events = sync_samples(self, config, samples).map_err(|e| e.to_string())?;
+        Ok(events.iter().map(|e| e.viseme).collect())
+    }
+}
+
 /// A scored system: the engine, or a folder of cue files.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum System {
-    /// Mouthpiece's streaming engine with the evaluated model.
+    /// Mouthpiece's engine: the evaluated model (or other [`LipSyncer`]).
     Engine,
     /// Cue files under this folder.
     CueFiles(PathBuf),
@@ -161,7 +184,7 @@ pub fn evaluate(
     corpus: &Corpus,
     opts: &EvalOptions,
 ) -> Result<EvalReport, EvalError> {
-    evaluate_with_progress(Some(model), corpus, opts, &|_| {})
+    evaluate_with_progress(Some(model as &dyn LipSyncer), corpus, opts, &|_| {})
 }
 
 /// Scores only the cue files of `opts.compare` (no engine): what `score.py` does.
@@ -171,7 +194,7 @@ pub fn score_cue_dirs(corpus: &Corpus, opts: &EvalOptions) -> EvalReport {
 
 /// [`evaluate`] (or [`score_cue_dirs`] without a model) calling `progress` after each file.
 pub fn evaluate_with_progress(
-    model: Option<&Model>,
+    model: Option<&dyn LipSyncer>,
     corpus: &Corpus,
     opts: &EvalOptions,
     progress: &(dyn Fn(&CorpusItem) + Sync),
@@ -182,7 +205,7 @@ pub fn evaluate_with_progress(
     };
     if let Some(model) = model {
         // Fails on an unsupported frame rate before any file is decoded.
-        check_runnable(model, config)?;
+        model.check(config)?;
     }
     let mut systems: Vec<System> = model.map(|_| System::Engine).into_iter().collect();
     systems.extend(opts.compare.iter().cloned().map(System::CueFiles));
@@ -268,7 +291,7 @@ fn babble_pool(engine: bool, corpus: &Corpus, condition: Condition) -> BabblePoo
 }
 
 fn evaluate_item(
-    model: Option<&Model>,
+    model: Option<&dyn LipSyncer>,
     (index, item): (usize, &CorpusItem),
     opts: &EvalOptions,
     systems: &[System],
@@ -307,10 +330,10 @@ fn evaluate_item(
     })
 }
 
-/// Decodes the audio, applies the condition, runs the streaming engine over it (push, then
-/// finish) and scores the frames it emits.
+/// Decodes the audio, applies the condition, runs the engine over it and scores the frames it
+/// gives.
 fn engine_outcome(
-    model: &Model,
+    model: &dyn LipSyncer,
     (index, item): (usize, &CorpusItem),
     input: &EngineInput,
     fps: u32,
@@ -330,14 +353,18 @@ fn engine_outcome(
         Ok(samples) => samples,
         Err(e) => return Outcome::Failed(e.to_string()),
     };
-    let events = match sync_samples(model, config, &samples) {
-        Ok(events) => events,
+    let predicted = match model.frames(config, &samples) {
+        Ok(frames) => frames,
         Err(e) => return Outcome::Failed(format!("{}: {e}", item.audio.display())),
     };
-    if events.len().abs_diff(reference.len()) > 1 {
-        warnings.push(coverage_warning(item, fps, events.len(), reference.len()));
+    if predicted.len().abs_diff(reference.len()) > 1 {
+        warnings.push(coverage_warning(
+            item,
+            fps,
+            predicted.len(),
+            reference.len(),
+        ));
     }
-    let predicted = events.iter().map(|e| e.viseme).collect();
     Outcome::Scored(Box::new(score_tracks(
         reference,
         &Prediction::Visemes(predicted),

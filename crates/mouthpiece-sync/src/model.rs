@@ -129,8 +129,15 @@ impl FileEngine {
     pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
         match self {
             FileEngine::Visemes(model) => check_runnable(model, config),
-            FileEngine::Recognition(_) if SUPPORTED_FPS.contains(&config.fps) => Ok(()),
-            FileEngine::Recognition(_) => Err(EngineError::Fps(config.fps)),
+            FileEngine::Recognition(_) => FileEngine::check_fps(config),
+        }
+    }
+
+    /// Whether recognition runs with `config`: at a supported frame rate.
+    pub fn check_fps(config: EngineConfig) -> Result<(), EngineError> {
+        match SUPPORTED_FPS.contains(&config.fps) {
+            true => Ok(()),
+            false => Err(EngineError::Fps(config.fps)),
         }
     }
 }

@@ -109,6 +109,11 @@ impl Decoded {
         fps.frames_in(self.samples.len() as u64, TARGET_RATE) as usize
     }
 
+    /// The samples and the name errors give them.
+    pub(crate) fn clip(&self) -> (&[f32], &str) {
+        (&self.samples, &self.sound_file)
+    }
+
     /// The cue track of `frames` (one viseme per output frame, from the first) in the options'
     /// chart ([`frame_cue_starts`]; silent audio is one rest cue).
     pub fn track(&self, options: &SyncOptions, frames: &[Viseme]) -> CueTrack {

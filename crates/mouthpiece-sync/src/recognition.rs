@@ -10,7 +10,8 @@ use mouthpiece_core::animator::{animate_frames, AnimatorStyle};
 use mouthpiece_core::{Fps, Model, Viseme};
 
 use crate::pipeline::{Decoded, SyncError, SyncOptions};
-use crate::transcript::{recognise_phones, Transcribed};
+use crate::transcript::{recognise_samples, Transcribed};
+use mouthpiece_io::audio::TARGET_RATE;
 
 /// Lip-syncs `decoded` from the phones `phone_models` hear in it (the mean of their
 /// probabilities): every frame rate, NTSC ones too. The alignment has the phones and no
@@ -20,13 +21,26 @@ pub fn sync_recognised(
     decoded: &Decoded,
     options: &SyncOptions,
 ) -> Result<Transcribed, SyncError> {
-    let alignment = recognise_phones(phone_models, decoded)?;
+    let alignment = recognise_samples(phone_models, decoded.clip())?;
     let frames = recognised_frames(&alignment, decoded.frame_count(options.fps), options.fps);
     Ok(Transcribed {
         track: decoded.track(options, &frames),
         frames,
         alignment,
     })
+}
+
+/// [`sync_recognised`]'s frames of 16 kHz `samples` (named `audio` in errors) at `fps`: one
+/// for every frame that starts within them.
+pub fn recognise_frames(
+    phone_models: &[Model],
+    samples: &[f32],
+    audio: &str,
+    fps: Fps,
+) -> Result<Vec<Viseme>, SyncError> {
+    let heard = recognise_samples(phone_models, (samples, audio))?;
+    let frame_count = fps.frames_in(samples.len() as u64, TARGET_RATE) as usize;
+    Ok(recognised_frames(&heard, frame_count, fps))
 }
 
 /// The rule animator's visemes of the recognised phones, `frame_count` frames at `fps`.

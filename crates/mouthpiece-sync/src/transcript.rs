@@ -134,7 +134,7 @@ pub fn sync_transcript_recognised(
         .as_whole()
         .ok_or(SyncError::TranscriptFps(options.fps))?;
     let config = AlignConfig::default();
-    let (alignment, heard) = with_posteriors(dialog.phone_models, decoded, |posteriors| {
+    let (alignment, heard) = with_posteriors(dialog.phone_models, decoded.clip(), |posteriors| {
         let aligned = align(dialog.script, posteriors, &config);
         (aligned, recognise(posteriors, &config))
     })?;
@@ -149,7 +149,7 @@ pub fn sync_transcript_recognised(
 
 /// Aligns the script to the decoded audio through the phone model.
 fn align_samples(dialog: Dialog<'_>, decoded: &Decoded) -> Result<Alignment, SyncError> {
-    with_posteriors(dialog.phone_models, decoded, |posteriors| {
+    with_posteriors(dialog.phone_models, decoded.clip(), |posteriors| {
         align(dialog.script, posteriors, &AlignConfig::default())
     })
 }
@@ -157,7 +157,15 @@ fn align_samples(dialog: Dialog<'_>, decoded: &Decoded) -> Result<Alignment, Syn
 /// The phones the phone models hear in the decoded audio, with no script
 /// ([`mouthpiece_align::recognise`]): what `mouthpiece label` writes.
 pub fn recognise_phones(phone_models: &[Model], decoded: &Decoded) -> Result<Alignment, SyncError> {
-    with_posteriors(phone_models, decoded, |posteriors| {
+    recognise_samples(phone_models, decoded.clip())
+}
+
+/// [`recognise_phones`] of 16 kHz samples and the name errors give them.
+pub(crate) fn recognise_samples(
+    phone_models: &[Model],
+    clip: (&[f32], &str),
+) -> Result<Alignment, SyncError> {
+    with_posteriors(phone_models, clip, |posteriors| {
         recognise(posteriors, &AlignConfig::default())
     })
 }
@@ -165,14 +173,14 @@ pub fn recognise_phones(phone_models: &[Model], decoded: &Decoded) -> Result<Ali
 /// Runs `then` on the mean phone posteriors of the decoded audio.
 fn with_posteriors<T>(
     phone_models: &[Model],
-    decoded: &Decoded,
+    (samples, audio): (&[f32], &str),
     then: impl FnOnce(&PhonePosteriors<'_>) -> T,
 ) -> Result<T, SyncError> {
     let unusable = |detail: String| SyncError::PhoneModel {
-        audio: decoded.sound_file.clone(),
+        audio: audio.to_string(),
         detail,
     };
-    let p = mean_posteriors(phone_models, &decoded.samples).map_err(unusable)?;
+    let p = mean_posteriors(phone_models, samples).map_err(unusable)?;
     let posteriors = PhonePosteriors::new(p.classes, p.step_ms, &p.probs)
         .map_err(|e| unusable(e.to_string()))?;
     Ok(then(&posteriors))

@@ -8,8 +8,8 @@ use mouthpiece_align::Script;
 use mouthpiece_core::{Fps, Viseme};
 use mouthpiece_io::audio::stream_audio;
 use mouthpiece_sync::{
-    builtin_model, decode_stream, load_phone_models, read_script, sync_recognised, sync_transcript,
-    sync_transcript_recognised, Decoded, Dialog, SyncOptions,
+    builtin_model, decode_stream, load_phone_models, read_script, recognise_frames,
+    sync_recognised, sync_transcript, sync_transcript_recognised, Decoded, Dialog, SyncOptions,
 };
 
 fn fixture(name: &str) -> PathBuf {
@@ -47,6 +47,8 @@ fn recognition_animates_the_phones_heard_at_every_rate() {
         assert!(shown(Viseme::REST) < heard.frames.len() / 2, "{fps}");
         assert!(shown(Viseme::M) > 0, "{fps}: the clip has closed lips");
         assert_eq!(heard, sync_recognised(&phones, &clip, &options).unwrap());
+        let frames = recognise_frames(&phones, &clip.samples, "austen-0880.flac", fps).unwrap();
+        assert_eq!(frames, heard.frames);
     }
 }
 

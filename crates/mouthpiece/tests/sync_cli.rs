@@ -362,6 +362,45 @@ fn sync_recognises_phones_and_runs_the_live_model_on_request() {
     assert!(frames > 100, "{frames} frames");
 }
 
+/// `eval --recognition` scores what `sync` writes by default, file for file, under a
+/// listening condition too (the same engine on the degraded audio).
+#[test]
+fn eval_scores_recognition_as_sync_runs_it() {
+    let phones_info = mouthpiece(&["info", "--phones", "--json"]);
+    if !phones_info.status.success() {
+        eprintln!("skipped: no phone model is built into this binary");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let corpus = fixture("librivox");
+    let cues = tmp.path().join("cues");
+    let out = mouthpiece(&["sync", arg(&corpus), "-o", arg(&cues), "-q"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let figures = |extra: &[&str]| {
+        let base = [
+            "eval",
+            arg(&corpus),
+            "--compare",
+            arg(&cues),
+            "--json",
+            "-q",
+        ];
+        let out = mouthpiece(&[&base[..], extra].concat());
+        assert!(out.status.success(), "{}", stderr(&out));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let overall = |k: usize| report["systems"][k]["overall"]["acc_mouth_class"].clone();
+        (overall(0), overall(1), report["model"].clone())
+    };
+    let (engine, cue_files, model) = figures(&["--recognition"]);
+    assert!(engine.as_f64().unwrap() > 0.5, "{engine}");
+    assert_eq!(engine, cue_files);
+    assert_eq!(model, "phone recognition with the built-in phone models");
+    let (noisy, _, _) = figures(&["--recognition", "--degrade", "white20"]);
+    assert_ne!(noisy, engine);
+    let (live, _, _) = figures(&[]);
+    assert_ne!(live, engine);
+}
+
 #[test]
 fn closed_lips_raises_the_share_of_closures_and_refuses_what_it_cannot_mean() {
     let (_tmp, model) = with_seeded_model();

@@ -10,19 +10,21 @@ use crate::progress::progress_bar;
 use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece_core::animator::AnimatorStyle;
-use mouthpiece_core::Model;
+use mouthpiece_core::{EngineConfig, EngineError, Model, Viseme};
 use mouthpiece_eval::report::{confusion_text, write_confusion12, write_confusion_class};
-use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, System};
+use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, LipSyncer, System};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
 use mouthpiece_perturb::Condition;
+use mouthpiece_sync::{recognise_frames, FileEngine};
 
 use crate::commands::decision::DecisionArgs;
 use crate::exit::usage;
-use crate::model_source::{describe_source, load_model};
+use crate::model_source::{describe_source, load_model, load_phone_models};
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
-    "mouthpiece eval corpus/ --speakers TF2,SM2               the built-in model on two speakers",
+    "mouthpiece eval corpus/ --speakers TF2,SM2               the built-in live model on two speakers",
+    "mouthpiece eval corpus/ --speakers TF2,SM2 --recognition phone recognition (sync's default)",
     "mouthpiece eval corpus/ -m my.safetensors --compare rhubarb/ --json"
 ))]
 pub struct EvalArgs {
@@ -30,9 +32,17 @@ pub struct EvalArgs {
     /// it (.TextGrid with a phones tier, Rhubarb .tsv/.json/.xml, Moho .dat, Papagayo .pgo).
     #[arg(required = true)]
     corpora: Vec<PathBuf>,
-    /// Model file (default: the built-in model).
+    /// Lip-sync model file (default: the built-in live model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
+    /// Score phone recognition, what `sync` runs by default, instead of a lip-sync model: the
+    /// built-in phone models hear the phones, the rule animator animates them.
+    #[arg(long, conflicts_with_all = ["model", "closed_lips", "compare_only"])]
+    recognition: bool,
+    /// The phone model recognition hears with (default: the built-in ones); given more than
+    /// once, the mean of the models' probabilities. Implies --recognition.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["model", "closed_lips", "compare_only"])]
+    phone_model: Vec<PathBuf>,
     #[command(flatten)]
     decision: DecisionArgs,
     /// Only these speakers (comma-separated, e.g. TF2,SM2; case does not matter).
@@ -83,12 +93,17 @@ struct TrainingOverlap {
 }
 
 impl TrainingOverlap {
-    fn find(model: &Model, corpus: &Corpus) -> Option<TrainingOverlap> {
-        let provenance = &model.metadata().provenance;
-        let seen: BTreeSet<String> = ["data", "validation_data"]
+    fn find(models: &[&Model], corpus: &Corpus) -> Option<TrainingOverlap> {
+        let seen: BTreeSet<String> = models
             .iter()
-            .filter_map(|key| provenance.get(*key)?.get("speakers")?.as_object())
-            .flat_map(|speakers| speakers.keys().map(|s| s.to_lowercase()))
+            .flat_map(|model| {
+                let provenance = &model.metadata().provenance;
+                ["data", "validation_data"]
+                    .iter()
+                    .filter_map(|key| provenance.get(*key)?.get("speakers")?.as_object())
+                    .flat_map(|speakers| speakers.keys().map(|s| s.to_lowercase()))
+                    .collect::<Vec<_>>()
+            })
             .collect();
         let overlapping: Vec<_> = corpus
             .items
@@ -133,29 +148,24 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         unlabelled: false,
     };
     let corpus = scan_corpora(&args.corpora, &corpus_opts)?;
-    let model = match args.compare_only {
-        true => None,
-        false => Some(args.decision.apply(load_model(args.model.as_deref())?)?),
-    };
+    let engine = load_engine(&args)?;
     let opts = EvalOptions {
         fps: args.fps,
         style: args.style,
         compare: args.compare.clone(),
         condition: args.degrade,
     };
-    let overlap = model
+    let overlap = engine
         .as_ref()
-        .and_then(|m| TrainingOverlap::find(m, &corpus));
+        .and_then(|e| TrainingOverlap::find(&e.models(), &corpus));
     if let Some(overlap) = &overlap {
         eprintln!("warning: {}", overlap.warning(corpus.items.len()));
     }
     let progress = progress_bar(corpus.items.len(), args.quiet);
-    let report = evaluate_with_progress(model.as_ref(), &corpus, &opts, &|_| progress.inc(1))?;
+    let syncer = engine.as_ref().map(Engine::syncer);
+    let report = evaluate_with_progress(syncer, &corpus, &opts, &|_| progress.inc(1))?;
     progress.finish_and_clear();
-    let source = match args.compare_only {
-        true => None,
-        false => Some(describe_source(args.model.as_deref())),
-    };
+    let source = engine.as_ref().map(|e| e.describe(&args));
     print_report(
         &report,
         source.as_deref(),
@@ -170,6 +180,72 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
         true => ExitCode::FAILURE,
         false => ExitCode::SUCCESS,
     })
+}
+
+/// What the evaluation runs: a lip-sync model, or phone recognition.
+enum Engine {
+    Model(Box<Model>),
+    Recognition(Recognition),
+}
+
+/// Phone recognition as the evaluation runs it ([`recognise_frames`]).
+struct Recognition(Vec<Model>);
+
+impl LipSyncer for Recognition {
+    fn check(&self, config: EngineConfig) -> Result<(), EngineError> {
+        FileEngine::check_fps(config)
+    }
+
+    fn frames(&self, config: EngineConfig, samples: &[f32]) -> Result<Vec<Viseme>, String> {
+        recognise_frames(&self.0, samples, "", config.fps).map_err(|e| e.to_string())
+    }
+}
+
+impl Engine {
+    fn syncer(&self) -> &dyn LipSyncer {
+        match self {
+            Engine::Model(model) => model.as_ref(),
+            Engine::Recognition(recognition) => recognition,
+        }
+    }
+
+    /// The models whose training data the evaluated speakers may overlap.
+    fn models(&self) -> Vec<&Model> {
+        match self {
+            Engine::Model(model) => vec![model],
+            Engine::Recognition(recognition) => recognition.0.iter().collect(),
+        }
+    }
+
+    fn describe(&self, args: &EvalArgs) -> String {
+        match self {
+            Engine::Model(_) => describe_source(args.model.as_deref()),
+            Engine::Recognition(_) if args.phone_model.is_empty() => {
+                "phone recognition with the built-in phone models".to_string()
+            }
+            Engine::Recognition(_) => format!(
+                "phone recognition with {}",
+                args.phone_model
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            ),
+        }
+    }
+}
+
+/// The engine the arguments ask for; none with --compare-only.
+fn load_engine(args: &EvalArgs) -> Result<Option<Engine>> {
+    if args.compare_only {
+        return Ok(None);
+    }
+    if args.recognition || !args.phone_model.is_empty() {
+        let models = load_phone_models(&args.phone_model)?;
+        return Ok(Some(Engine::Recognition(Recognition(models))));
+    }
+    let model = args.decision.apply(load_model(args.model.as_deref())?)?;
+    Ok(Some(Engine::Model(Box::new(model))))
 }
 
 fn print_report(
