@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Reproduces a built-in lip-sync model and the figures quoted for it in the README:
-#   tools/train-default-model.sh           the live model   (recipe default -> models/default.safetensors)
-#   tools/train-default-model.sh offline   the offline model (recipe offline -> models/offline.safetensors)
+# Reproduces a lip-sync model of models/ and the figures quoted for it in the README:
+#   tools/train-default-model.sh           the live model, built in (recipe default -> models/default.safetensors)
+#   tools/train-default-model.sh offline   the offline model, the live one's teacher, not embedded
+#                                          (recipe offline -> models/offline.safetensors)
 #   1. the train-split model: train speakers only, dev speakers' train/ sentences for validation;
 #   2. its dev figures next to Rhubarb 1.14's on the same 108 files (dev speakers' eval/);
 #   3. the shipped model: the same recipe retrained on every shared speaker (as the corpus README
-#      allows), written to models/ and embedded by the next build.
+#      allows), written to models/ (the live model is embedded by the next build).
 # The live model learns from the offline one too (knowledge distillation, --teacher): step 1
 # from the offline train-split model (run `tools/train-default-model.sh offline` first; TEACHER=
 # names it when that run's OUT= moved it), step 3 from models/offline.safetensors.
@@ -57,4 +58,7 @@ $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2
 time $mp train "$corpus" "$out/libri-all" --recipe "$recipe" --seed 1 "${all_teacher[@]}" --cache "$out/cache" \
   -o "$out/all.safetensors" --force
 cp "$out/all.safetensors" "models/$model.safetensors"
-echo "models/$model.safetensors updated; rebuild to embed it"
+case $model in
+  default) echo "models/$model.safetensors updated; rebuild to embed it" ;;
+  *) echo "models/$model.safetensors updated: it teaches the next live model (rerun $0)" ;;
+esac
