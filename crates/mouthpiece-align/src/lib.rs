@@ -67,6 +67,10 @@ pub struct AlignConfig {
     /// the dev speakers (train-split models, docs/transcript.md) 0.7 put 0.5 points more frames
     /// on the reference than 1.0, and 0.5, 0.85 and 1.3 were between.
     pub prior_scale: f32,
+    /// Added to the natural-log probabilities of B, M and P (the phones that close the lips)
+    /// before [`recognise`] searches the free phone loop: raising them e^bias-fold as a lip-sync
+    /// model's closed-lips bias raises M. Not used by [`align`]: a script names its closures.
+    pub closed_lips_bias: f32,
 }
 
 impl Default for AlignConfig {
@@ -78,6 +82,7 @@ impl Default for AlignConfig {
             share_max_deficit: 2.0,
             band_s: 30.0,
             prior_scale: 0.7,
+            closed_lips_bias: 0.0,
         }
     }
 }
@@ -208,7 +213,8 @@ pub fn align(script: &Script, posteriors: &PhonePosteriors<'_>, config: &AlignCo
 /// judged against. No words; empty when there are fewer steps than one phone's minimum.
 /// What `mouthpiece label` writes as pseudo-labels for training on unlabelled voices.
 pub fn recognise(posteriors: &PhonePosteriors<'_>, config: &AlignConfig) -> Alignment {
-    let log_probs = posteriors.log_probs();
+    let mut log_probs = posteriors.log_probs();
+    raise_closures(&mut log_probs, config.closed_lips_bias);
     let steps = posteriors.steps();
     let phones = match free_loop_path(&log_probs, steps, config.min_phone_steps) {
         Some((free_loop, path)) => {
@@ -234,6 +240,21 @@ pub fn recognise(posteriors: &PhonePosteriors<'_>, config: &AlignConfig) -> Alig
         phones,
         duration: steps as f64 * posteriors.step_s(),
         ..Alignment::default()
+    }
+}
+
+/// Adds `bias` to every step's log-probabilities of the phones that close the lips.
+fn raise_closures(log_probs: &mut [f32], bias: f32) {
+    if bias == 0.0 {
+        return;
+    }
+    let closures: Vec<usize> = (0..PHONE_CLASSES.len())
+        .filter(|&k| matches!(PHONE_CLASSES[k], "B" | "M" | "P"))
+        .collect();
+    for row in log_probs.chunks_exact_mut(PHONE_CLASSES.len()) {
+        for &k in &closures {
+            row[k] += bias;
+        }
     }
 }
 

@@ -30,7 +30,9 @@ pub use pipeline::{
     decode_buffer, decode_file, decode_stream, first_bad_sample, frame_cue_starts, sync_buffer,
     sync_file, sync_frames, sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
 };
-pub use recognition::{recognise_frames, sync_recognised};
+pub use recognition::{
+    recognise_frames, sync_recognised, Recogniser, RECOGNITION_CLOSED_LIPS_BIAS,
+};
 pub use transcript::{
     read_script, recognise_phones, script_from_utf8, sync_transcript, sync_transcript_recognised,
     sync_transcript_with, warnings, Dialog, Transcribed, FALLBACK_MARGIN_S,

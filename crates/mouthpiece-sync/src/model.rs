@@ -116,9 +116,9 @@ pub fn builtin_model() -> Result<Model, ModelSourceError> {
 /// What lip-syncs a file (`sync`, `rhubarb`).
 #[derive(Debug)]
 pub enum FileEngine {
-    /// Phone recognition ([`crate::sync_recognised`]): the phones these models hear, the mean
+    /// Phone recognition ([`crate::sync_recognised`]): the phones its models hear, the mean
     /// of their probabilities, rule-animated. The default.
-    Recognition(Vec<Model>),
+    Recognition(crate::Recogniser),
     /// A lip-sync model: a model file (live or offline), or the built-in live model.
     Visemes(Box<Model>),
 }
@@ -153,7 +153,8 @@ pub fn load_file_engine(
     if model.is_some() || live || (phone_models.is_empty() && BUILTIN_PHONES.is_empty()) {
         return load_model(model).map(|model| FileEngine::Visemes(Box::new(model)));
     }
-    load_phone_models(phone_models).map(FileEngine::Recognition)
+    load_phone_models(phone_models)
+        .map(|models| FileEngine::Recognition(crate::Recogniser::new(models)))
 }
 
 fn builtin_from(bytes: &[u8], outputs: ModelOutputs) -> Result<Model, ModelSourceError> {

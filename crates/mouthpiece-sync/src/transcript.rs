@@ -18,7 +18,7 @@ use mouthpiece_io::audio::TARGET_RATE;
 use mouthpiece_io::cues::CueTrack;
 
 use crate::pipeline::{sync_frames, Decoded, SyncError, SyncOptions};
-use crate::recognition::recognised_frames;
+use crate::recognition::{recognised_frames, Recogniser};
 
 /// Audio-only context either side of a stretch that falls back, in seconds. A window's first
 /// and last frames differ from a whole-file run's: the input's gain control starts afresh (its
@@ -120,12 +120,13 @@ pub fn sync_transcript_with(
     })
 }
 
-/// Lip-syncs `decoded` with its script, the stretches that fall back (and the whole file
-/// where the script is refused) animated from the phones the phone models hear
-/// ([`crate::sync_recognised`], whose cues a refused script gives byte for byte). One pass
-/// of the phone models serves both. Whole frame rates only.
+/// Lip-syncs `decoded` with `script`, aligned by the recogniser's phone models; the stretches
+/// that fall back (and the whole file where the script is refused) are animated from the
+/// phones the recogniser hears ([`crate::sync_recognised`], whose cues a refused script gives
+/// byte for byte). One pass of the phone models serves both. Whole frame rates only.
 pub fn sync_transcript_recognised(
-    dialog: Dialog<'_>,
+    recogniser: &Recogniser,
+    script: &Script,
     decoded: &Decoded,
     options: &SyncOptions,
 ) -> Result<Transcribed, SyncError> {
@@ -133,9 +134,10 @@ pub fn sync_transcript_recognised(
         .fps
         .as_whole()
         .ok_or(SyncError::TranscriptFps(options.fps))?;
-    let config = AlignConfig::default();
-    let (alignment, heard) = with_posteriors(dialog.phone_models, decoded.clip(), |posteriors| {
-        let aligned = align(dialog.script, posteriors, &config);
+    let config = recogniser.config();
+    let clip = decoded.clip();
+    let (alignment, heard) = with_posteriors(&recogniser.phone_models, clip, |posteriors| {
+        let aligned = align(script, posteriors, &config);
         (aligned, recognise(posteriors, &config))
     })?;
     let frame_count = decoded.frame_count(options.fps);
@@ -154,24 +156,16 @@ fn align_samples(dialog: Dialog<'_>, decoded: &Decoded) -> Result<Alignment, Syn
     })
 }
 
-/// The phones the phone models hear in the decoded audio, with no script
+/// The phones the phone models hear in the decoded audio, with no script and no bias
 /// ([`mouthpiece_align::recognise`]): what `mouthpiece label` writes.
 pub fn recognise_phones(phone_models: &[Model], decoded: &Decoded) -> Result<Alignment, SyncError> {
-    recognise_samples(phone_models, decoded.clip())
-}
-
-/// [`recognise_phones`] of 16 kHz samples and the name errors give them.
-pub(crate) fn recognise_samples(
-    phone_models: &[Model],
-    clip: (&[f32], &str),
-) -> Result<Alignment, SyncError> {
-    with_posteriors(phone_models, clip, |posteriors| {
+    with_posteriors(phone_models, decoded.clip(), |posteriors| {
         recognise(posteriors, &AlignConfig::default())
     })
 }
 
-/// Runs `then` on the mean phone posteriors of the decoded audio.
-fn with_posteriors<T>(
+/// Runs `then` on the mean phone posteriors of 16 kHz samples (named `audio` in errors).
+pub(crate) fn with_posteriors<T>(
     phone_models: &[Model],
     (samples, audio): (&[f32], &str),
     then: impl FnOnce(&PhonePosteriors<'_>) -> T,

@@ -332,11 +332,10 @@ fn sync_recognises_phones_and_runs_the_live_model_on_request() {
     assert_ne!(recognised, live);
     let offline = cues(&["-m", arg(&models.join("offline.safetensors"))]);
     assert_ne!(offline, recognised);
-    assert_fails_with(
-        &mouthpiece(&["sync", arg(&clip), "--closed-lips", "1"]),
-        2,
-        "phone recognition has none",
-    );
+    // Recognition's closed-lips bias is 1 unless given.
+    assert_eq!(recognised, cues(&["--closed-lips", "1"]));
+    let closures = |text: &str| text.lines().filter(|l| l.ends_with("\tM")).count();
+    assert!(closures(&cues(&["--closed-lips", "4"])) > closures(&cues(&["--closed-lips", "0"])));
 
     let out = mouthpiece(&["live", "--input", arg(&clip), "--fast", "--json", "--quiet"]);
     assert!(out.status.success(), "{}", stderr(&out));

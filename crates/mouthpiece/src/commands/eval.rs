@@ -15,7 +15,7 @@ use mouthpiece_eval::report::{confusion_text, write_confusion12, write_confusion
 use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, LipSyncer, System};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
 use mouthpiece_perturb::Condition;
-use mouthpiece_sync::{recognise_frames, FileEngine};
+use mouthpiece_sync::{recognise_frames, FileEngine, Recogniser};
 
 use crate::commands::decision::DecisionArgs;
 use crate::exit::usage;
@@ -37,11 +37,11 @@ pub struct EvalArgs {
     model: Option<PathBuf>,
     /// Score phone recognition, what `sync` runs by default, instead of a lip-sync model: the
     /// built-in phone models hear the phones, the rule animator animates them.
-    #[arg(long, conflicts_with_all = ["model", "closed_lips", "compare_only"])]
+    #[arg(long, conflicts_with_all = ["model", "compare_only"])]
     recognition: bool,
     /// The phone model recognition hears with (default: the built-in ones); given more than
     /// once, the mean of the models' probabilities. Implies --recognition.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["model", "closed_lips", "compare_only"])]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["model", "compare_only"])]
     phone_model: Vec<PathBuf>,
     #[command(flatten)]
     decision: DecisionArgs,
@@ -189,7 +189,7 @@ enum Engine {
 }
 
 /// Phone recognition as the evaluation runs it ([`recognise_frames`]).
-struct Recognition(Vec<Model>);
+struct Recognition(Recogniser);
 
 impl LipSyncer for Recognition {
     fn check(&self, config: EngineConfig) -> Result<(), EngineError> {
@@ -213,7 +213,7 @@ impl Engine {
     fn models(&self) -> Vec<&Model> {
         match self {
             Engine::Model(model) => vec![model],
-            Engine::Recognition(recognition) => recognition.0.iter().collect(),
+            Engine::Recognition(recognition) => recognition.0.phone_models.iter().collect(),
         }
     }
 
@@ -241,8 +241,9 @@ fn load_engine(args: &EvalArgs) -> Result<Option<Engine>> {
         return Ok(None);
     }
     if args.recognition || !args.phone_model.is_empty() {
-        let models = load_phone_models(&args.phone_model)?;
-        return Ok(Some(Engine::Recognition(Recognition(models))));
+        let recogniser = Recogniser::new(load_phone_models(&args.phone_model)?);
+        let recogniser = args.decision.apply_to_recogniser(recogniser);
+        return Ok(Some(Engine::Recognition(Recognition(recogniser))));
     }
     let model = args.decision.apply(load_model(args.model.as_deref())?)?;
     Ok(Some(Engine::Model(Box::new(model))))

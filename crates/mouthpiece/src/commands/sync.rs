@@ -425,20 +425,11 @@ fn stream_source(
     }
 }
 
-/// What lip-syncs the inputs: the file engine, and in transcript mode the phone models that
-/// align the scripts (recognition's own, or loaded beside a lip-sync model).
+/// What lip-syncs the inputs: the file engine, and in transcript mode with a lip-sync model the
+/// phone models that align the scripts (recognition aligns with its own).
 struct Engines {
     file: FileEngine,
     script_phones: Vec<Model>,
-}
-
-impl Engines {
-    fn script_phones(&self) -> &[Model] {
-        match &self.file {
-            FileEngine::Recognition(phones) => phones,
-            FileEngine::Visemes(_) => &self.script_phones,
-        }
-    }
 }
 
 /// Loads the engines once, before any file is decoded: a lip-sync model the engine cannot run,
@@ -446,14 +437,10 @@ impl Engines {
 fn load_engines(args: &SyncArgs) -> Result<Engines> {
     let transcript = args.dialog.is_some() || args.dialog_auto;
     let file = match load_file_engine(args.model.as_deref(), args.live_model, &args.phone_model)? {
-        FileEngine::Recognition(_) if args.decision.closed_lips.is_some() => {
-            return Err(usage(
-                "--closed-lips biases a lip-sync model's decision, and phone recognition has \
-                 none: add --live-model (or --model FILE)",
-            ))
+        FileEngine::Recognition(recogniser) => {
+            FileEngine::Recognition(args.decision.apply_to_recogniser(recogniser))
         }
         FileEngine::Visemes(model) => FileEngine::Visemes(Box::new(args.decision.apply(*model)?)),
-        recognition => recognition,
     };
     file.check_runnable(EngineConfig {
         fps: args.fps,
@@ -507,10 +494,10 @@ fn sync_one(
             print_warnings(args, &synced.audio.warnings);
             synced
         }
-        (FileEngine::Recognition(phone_models), None) => {
+        (FileEngine::Recognition(recogniser), None) => {
             let decoded = decoded()?;
             Synced {
-                track: sync_recognised(phone_models, &decoded, options)?.track,
+                track: sync_recognised(recogniser, &decoded, options)?.track,
                 audio: decoded.audio,
             }
         }
@@ -719,13 +706,17 @@ fn transcribe(
     options: &SyncOptions,
 ) -> Result<CueTrack> {
     let script = read_script(script_path)?;
-    let dialog = Dialog {
-        script: &script,
-        phone_models: engines.script_phones(),
-    };
     let transcribed = match &engines.file {
-        FileEngine::Recognition(_) => sync_transcript_recognised(dialog, decoded, options)?,
-        FileEngine::Visemes(model) => sync_transcript(model, dialog, decoded, options)?,
+        FileEngine::Recognition(recogniser) => {
+            sync_transcript_recognised(recogniser, &script, decoded, options)?
+        }
+        FileEngine::Visemes(model) => {
+            let dialog = Dialog {
+                script: &script,
+                phone_models: &engines.script_phones,
+            };
+            sync_transcript(model, dialog, decoded, options)?
+        }
     };
     let alignment = &transcribed.alignment;
     if !args.quiet {

@@ -11,7 +11,7 @@ use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{write_cues, CueFormat, CueTrack, WriteOptions};
 use mouthpiece_sync::{
     sync_recognised, sync_transcript_recognised, sync_transcript_with, warnings, Decoded, Dialog,
-    FileEngine, SyncError, SyncOptions,
+    FileEngine, Recogniser, SyncError, SyncOptions,
 };
 
 use super::cli::{Settings, Target};
@@ -84,7 +84,7 @@ fn animate_frames(
 /// The frames of phone recognition ([`sync_recognised`]), which reads the whole file, then
 /// reports.
 fn recognised_frames(
-    phone_models: &[Model],
+    recogniser: &Recogniser,
     config: EngineConfig,
     decoded: &Decoded,
     log: &mut Logger,
@@ -94,7 +94,7 @@ fn recognised_frames(
         fps: config.fps,
         ..SyncOptions::default()
     };
-    let recognised = sync_recognised(phone_models, decoded, &options).map_err(|e| e.to_string())?;
+    let recognised = sync_recognised(recogniser, decoded, &options).map_err(|e| e.to_string())?;
     (1..100).for_each(|percent| report(log, percent, pace));
     Ok(recognised.frames)
 }
@@ -127,8 +127,9 @@ fn transcript_frames(
         reported = reported.max(percent);
     };
     let transcribed = match engine {
-        FileEngine::Recognition(_) => {
-            let transcribed = sync_transcript_recognised(dialog, decoded, &options);
+        FileEngine::Recognition(recogniser) => {
+            let transcribed =
+                sync_transcript_recognised(recogniser, dialog.script, decoded, &options);
             progress(1.0);
             transcribed
         }
@@ -199,8 +200,8 @@ pub fn animate(
         (Some(dialog), _) => {
             transcript_frames(settings, engine, config, dialog, &decoded, log, pace)?
         }
-        (None, FileEngine::Recognition(phone_models)) => {
-            recognised_frames(phone_models, config, &decoded, log, pace)?
+        (None, FileEngine::Recognition(recogniser)) => {
+            recognised_frames(recogniser, config, &decoded, log, pace)?
         }
         (None, FileEngine::Visemes(model)) => {
             animate_frames(model, config, &decoded.samples, log, pace)?

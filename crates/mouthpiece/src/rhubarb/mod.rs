@@ -159,7 +159,7 @@ fn run(settings: &Settings, input: &str, log: &mut Logger) -> Result<(), String>
         _ => None,
     };
     let phone_models = match &engine {
-        FileEngine::Recognition(phones) => Some(phones.as_slice()),
+        FileEngine::Recognition(recogniser) => Some(recogniser.phone_models.as_slice()),
         FileEngine::Visemes(_) => script_phones.as_deref(),
     };
     let dialog = phone_models
