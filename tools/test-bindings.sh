@@ -3,7 +3,8 @@
 # - the C library: installs it with tools/install-c.sh into a scratch prefix, compiles the C
 #   example (crates/mouthpiece-capi/examples/sync.c) with cc through pkg-config, shared and
 #   static, checks that its cues equal `mouthpiece sync --live-model`'s for the bundled clip
-#   (and `--dialog`'s with a script: transcript mode), and runs it under valgrind (create ->
+#   (and `--dialog`'s with a script: transcript mode; `--recognise` those of `mouthpiece sync`,
+#   phone recognition), and runs it under valgrind (create ->
 #   push -> finish -> destroy, decoding and writing included; and transcript mode);
 # - the Python package: a virtualenv (target/bindings-venv) with the pinned maturin, pytest and
 #   NumPy of bindings/python/requirements-test.txt, the wheel built with maturin into the
@@ -73,6 +74,12 @@ same_cues() { # PROGRAM [ARGS...]: its stdout equals `mouthpiece sync --live-mod
 check "C example, streamed in 10 ms blocks, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" "$clip"
 check "C example, mp_sync_file, prints mouthpiece sync --live-model's cues" same_cues "$work/sync" --offline "$clip"
 check "C example linked statically" same_cues "$work/sync-static" "$clip"
+same_recognised_cues() { # the C example's phone recognition prints `mouthpiece sync`'s cues
+  "$target/release/mouthpiece" sync -q "$clip" >"$work/cli-recognised.tsv"
+  "$work/sync" --recognise "$clip" >"$work/out.tsv" 2>"$work/err.log" || { cat "$work/err.log" >&2; return 1; }
+  ! cmp -s "$work/cli.tsv" "$work/cli-recognised.tsv" && diff "$work/cli-recognised.tsv" "$work/out.tsv" >&2
+}
+check "C example, mp_sync_file_recognised, prints mouthpiece sync's cues" same_recognised_cues
 same_dialog_cues() { # [PROGRAM PREFIX...]: the C example's transcript mode prints `mouthpiece sync --dialog`'s cues
   "$@" "$work/sync" --dialog "$script" "$clip" >"$work/out.tsv" 2>"$work/err.log" || { cat "$work/err.log" >&2; return 1; }
   ! cmp -s "$work/cli.tsv" "$work/cli-dialog.tsv" && diff "$work/cli-dialog.tsv" "$work/out.tsv" >&2 &&

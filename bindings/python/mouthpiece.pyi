@@ -113,12 +113,17 @@ def sync(
     model: Optional[Model] = None,
     allow_incomplete: bool = False,
     dialog: Optional[Union[str, bytes]] = None,
+    recognition: bool = False,
 ) -> list[Cue]:
     """Lip-syncs an audio file, or an array of samples at `sample_rate`; returns its cues as `mouthpiece sync` writes them.
 
     `dialog` is the text of the clip's script (str, or UTF-8 bytes): transcript mode, as
-    `mouthpiece sync --dialog` runs it with the built-in phone model. Its warnings (guessed
+    `mouthpiece sync --dialog` runs it with the built-in phone models. Its warnings (guessed
     words, stretches that did not fit the script) are MouthpieceWarnings.
+
+    `recognition=True` runs phone recognition (the command line's default for files: the
+    built-in phone models hear the phones, which the rule animator animates) instead of a
+    lip-sync model; `model` must then be None.
     """
 
 def load_audio(path: Union[str, os.PathLike[str]], allow_incomplete: bool = False) -> Tuple[npt.NDArray[np.float32], int]:

@@ -20,7 +20,8 @@ use pyo3::types::{PyBytes, PyString};
 use mouthpiece_align::Script;
 use mouthpiece_core::{Fps, Model, Viseme, VisemeSet};
 use mouthpiece_sync::{
-    script_from_utf8, sync_transcript, warnings, Decoded, Dialog, SyncError, SyncOptions, Synced,
+    script_from_utf8, sync_recognised, sync_transcript, sync_transcript_recognised, warnings,
+    Decoded, Dialog, Recogniser, SyncError, SyncOptions, Synced,
 };
 
 create_exception!(
@@ -146,8 +147,12 @@ pub(crate) fn viseme_set(name: &str) -> PyResult<VisemeSet> {
 /// `mouthpiece sync --dialog` runs it with the built-in phone models. The mouths follow the
 /// script's phones where the audio fits them and come from `model` elsewhere; the script's
 /// warnings (guessed words, stretches that did not fit) are `MouthpieceWarning`s too.
+///
+/// `recognition=True` runs phone recognition, the command line's default for files, instead of
+/// a lip-sync model: the built-in phone models hear the phones, which the rule animator
+/// animates (the cues of `mouthpiece sync`, and with `dialog` of `mouthpiece sync --dialog`).
 #[pyfunction]
-#[pyo3(signature = (path_or_array, sample_rate=None, fps=None, viseme_set="ch12", model=None, allow_incomplete=false, dialog=None))]
+#[pyo3(signature = (path_or_array, sample_rate=None, fps=None, viseme_set="ch12", model=None, allow_incomplete=false, dialog=None, recognition=false))]
 #[allow(clippy::too_many_arguments)] // Python's keyword arguments
 fn sync(
     py: Python<'_>,
@@ -158,6 +163,7 @@ fn sync(
     model: Option<&Bound<'_, PyModel>>,
     allow_incomplete: bool,
     dialog: Option<&Bound<'_, PyAny>>,
+    recognition: bool,
 ) -> PyResult<Vec<cues::PyCue>> {
     let options = SyncOptions {
         fps: fps.map(frame_rate).transpose()?.unwrap_or(Fps::from(24)),
@@ -166,6 +172,14 @@ fn sync(
     };
     let script = dialog.map(script_text).transpose()?;
     let audio = Audio::from_arg(path_or_array, sample_rate)?;
+    if recognition {
+        if model.is_some() {
+            return Err(PyValueError::new_err(
+                "recognition runs the phone models, model a lip-sync model: pass one or the other",
+            ));
+        }
+        return recognised(py, &audio, script.as_ref(), &options);
+    }
     let track = with_model(model, |model| match &script {
         None => {
             let synced = py.detach(|| audio.sync(model, &options)).map_err(error)?;
@@ -194,6 +208,33 @@ fn sync(
         }
     })?;
     Ok(cues::from_track(&track))
+}
+
+/// `sync(recognition=True)`: phone recognition with the built-in phone models, with the script
+/// where it fits if there is one.
+fn recognised(
+    py: Python<'_>,
+    audio: &Audio,
+    script: Option<&Script>,
+    options: &SyncOptions,
+) -> PyResult<Vec<cues::PyCue>> {
+    let (decoded, transcribed) = py
+        .detach(|| {
+            let recogniser = Recogniser::new(mouthpiece_sync::load_phone_models(&[])?);
+            let decoded = audio.decode(options)?;
+            let transcribed = match script {
+                None => sync_recognised(&recogniser, &decoded, options)?,
+                Some(script) => sync_transcript_recognised(&recogniser, script, &decoded, options)?,
+            };
+            Ok::<_, Box<dyn std::error::Error + Send + Sync>>((decoded, transcribed))
+        })
+        .map_err(error)?;
+    warn_all(py, &decoded.audio.warnings)?;
+    if script.is_some() {
+        let name = &decoded.sound_file;
+        warn_all(py, &warnings(&transcribed.alignment, "dialog", name))?;
+    }
+    Ok(cues::from_track(&transcribed.track))
 }
 
 /// The script `dialog` gives: a `str`, or `bytes` that must be UTF-8.

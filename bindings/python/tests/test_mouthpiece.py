@@ -162,6 +162,20 @@ SCRIPT = CLIP.with_suffix(".txt")
 AD_LIB = CLIP.parent.parent / "dialog" / "austen-0870-ad-lib.txt"
 
 
+def test_recognition_gives_the_clis_default_cues(cli):
+    cues = mouthpiece.sync(CLIP, recognition=True)
+    assert mouthpiece.to_tsv(cues) == cli("sync", "-q", str(CLIP))
+    assert starts(cues) != starts(mouthpiece.sync(CLIP))
+    samples, rate = mouthpiece.load_audio(CLIP)
+    assert starts(mouthpiece.sync(samples, sample_rate=rate, recognition=True)) == starts(cues)
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        scripted = mouthpiece.sync(CLIP, recognition=True, dialog=AD_LIB.read_text(encoding="utf-8"))
+    assert mouthpiece.to_tsv(scripted) == cli("sync", "-q", "--dialog", str(AD_LIB), str(CLIP))
+    with pytest.raises(ValueError, match="one or the other"):
+        mouthpiece.sync(CLIP, recognition=True, model=mouthpiece.Model.builtin())
+
+
 def test_a_dialog_gives_the_clis_transcript_cues_and_warnings(cli):
     script = SCRIPT.read_text(encoding="utf-8")
     samples, rate = mouthpiece.load_audio(CLIP)

@@ -1,7 +1,8 @@
 /* Lip-syncs an audio file with libmouthpiece's streaming API, pushing it in 10 ms blocks as a
  * microphone would deliver them, and prints the cues as `mouthpiece sync FILE` prints them
  * (Rhubarb TSV). With --offline it asks the library for the whole file's cue file instead;
- * with --dialog SCRIPT.txt it asks for it in transcript mode, as `mouthpiece sync --dialog`.
+ * with --dialog SCRIPT.txt it asks for it in transcript mode, as `mouthpiece sync --dialog`;
+ * with --recognise for the cue file of phone recognition, as `mouthpiece sync FILE` writes it.
  *
  *   cc sync.c $(pkg-config --cflags --libs mouthpiece) -o sync && ./sync clip.flac
  *   ./sync --dialog clip.txt clip.flac
@@ -46,6 +47,17 @@ static MpStatus drain(MpEngine *engine, MpTrack *track, uint32_t *shown) {
 static int offline(const char *path) {
     char *tsv = NULL;
     if (mp_sync_file(NULL, path, FPS, MP_VISEME_SET_CH12, MP_CUE_FORMAT_TSV, &tsv) != MP_STATUS_OK)
+        return fail();
+    fputs(tsv, stdout);
+    mp_string_free(tsv);
+    return 0;
+}
+
+/* Phone recognition, the command line's default for files (no script: NULL). */
+static int recognised(const char *path) {
+    char *tsv = NULL;
+    if (mp_sync_file_recognised(path, NULL, FPS, MP_VISEME_SET_CH12, MP_CUE_FORMAT_TSV, &tsv,
+                                NULL) != MP_STATUS_OK)
         return fail();
     fputs(tsv, stdout);
     mp_string_free(tsv);
@@ -141,8 +153,10 @@ done:
 
 int main(int argc, char **argv) {
     if (argc == 3 && strcmp(argv[1], "--offline") == 0) return offline(argv[2]);
+    if (argc == 3 && strcmp(argv[1], "--recognise") == 0) return recognised(argv[2]);
     if (argc == 4 && strcmp(argv[1], "--dialog") == 0) return dialog(argv[2], argv[3]);
     if (argc == 2) return streaming(argv[1]);
-    fprintf(stderr, "usage: %s [--offline | --dialog SCRIPT.txt] AUDIO_FILE\n", argv[0]);
+    fprintf(stderr, "usage: %s [--offline | --recognise | --dialog SCRIPT.txt] AUDIO_FILE\n",
+            argv[0]);
     return 2;
 }

@@ -193,6 +193,19 @@ enum MpStatus mp_sync_file_dialog(const struct MpModel *model,
                                   char **out,
                                   char **warnings);
 
+// mp_sync_file_dialog by phone recognition, `mouthpiece sync`'s default for files: the
+// built-in phone models hear the phones, which the rule animator animates, and where a script
+// is given (`dialog`, NULL for none) its phones replace them wherever the audio fits it. The
+// cue file is the one `mouthpiece sync` (with `--dialog`) writes; the arguments and
+// `warnings` are mp_sync_file_dialog's.
+enum MpStatus mp_sync_file_recognised(const char *path,
+                                      const char *dialog,
+                                      uint32_t fps,
+                                      uint32_t set,
+                                      uint32_t format,
+                                      char **out,
+                                      char **warnings);
+
 // Frees a string from this library (NULL is ignored).
 void mp_string_free(char *text);
 

@@ -8,8 +8,9 @@ use mouthpiece_core::{Viseme, VisemeSet};
 use mouthpiece_io::audio::load_audio;
 use mouthpiece_io::cues::{cues_to_string, CueFormat, CueTrack, WriteOptions};
 use mouthpiece_sync::{
-    decode_file, load_phone_models, script_from_utf8, sync_file, sync_transcript, CueStarts,
-    Dialog, SyncError, SyncOptions,
+    decode_file, load_phone_models, script_from_utf8, sync_file, sync_recognised, sync_transcript,
+    sync_transcript_recognised, CueStarts, Decoded, Dialog, Recogniser, Script, SyncError,
+    SyncOptions, Transcribed,
 };
 
 use crate::model::{builtin, MpModel};
@@ -146,6 +147,101 @@ pub extern "C" fn mp_sync_file_dialog(
     warnings: *mut *mut c_char,
 ) -> MpStatus {
     guard(|| {
+        let request = Request::read(path, dialog, fps, set, format)?;
+        let options = &request.options;
+        // SAFETY: NULL or a model from this library.
+        let builtin_model;
+        let model = match unsafe { model.as_ref() } {
+            Some(model) => &model.0,
+            None => {
+                builtin_model = builtin()?;
+                &builtin_model
+            }
+        };
+        let (track, notes) = match &request.script {
+            None => {
+                let synced = sync_file(model, request.path, options).map_err(audio_failure)?;
+                (synced.track, synced.audio.warnings)
+            }
+            Some(script) => {
+                let phone_models =
+                    load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))?;
+                let dialog = Dialog {
+                    script,
+                    phone_models: &phone_models,
+                };
+                let decoded = decode_file(request.path, options).map_err(audio_failure)?;
+                let transcribed = sync_transcript(model, dialog, &decoded, options)
+                    .map_err(transcript_failure)?;
+                {
+                    let notes = transcript_notes(&decoded, &transcribed);
+                    (transcribed.track, notes)
+                }
+            }
+        };
+        request.write(&track, notes, out, warnings)
+    })
+}
+
+/// mp_sync_file_dialog by phone recognition, `mouthpiece sync`'s default for files: the
+/// built-in phone models hear the phones, which the rule animator animates, and where a script
+/// is given (`dialog`, NULL for none) its phones replace them wherever the audio fits it. The
+/// cue file is the one `mouthpiece sync` (with `--dialog`) writes; the arguments and
+/// `warnings` are mp_sync_file_dialog's.
+#[no_mangle]
+pub extern "C" fn mp_sync_file_recognised(
+    path: *const c_char,
+    dialog: *const c_char,
+    fps: u32,
+    set: u32,
+    format: u32,
+    out: *mut *mut c_char,
+    warnings: *mut *mut c_char,
+) -> MpStatus {
+    guard(|| {
+        let request = Request::read(path, dialog, fps, set, format)?;
+        let options = &request.options;
+        let phone_models = load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))?;
+        let recogniser = Recogniser::new(phone_models);
+        let decoded = decode_file(request.path, options).map_err(audio_failure)?;
+        let (track, notes) = match &request.script {
+            None => {
+                let heard =
+                    sync_recognised(&recogniser, &decoded, options).map_err(transcript_failure)?;
+                (heard.track, decoded.audio.warnings.clone())
+            }
+            Some(script) => {
+                let transcribed =
+                    sync_transcript_recognised(&recogniser, script, &decoded, options)
+                        .map_err(transcript_failure)?;
+                {
+                    let notes = transcript_notes(&decoded, &transcribed);
+                    (transcribed.track, notes)
+                }
+            }
+        };
+        request.write(&track, notes, out, warnings)
+    })
+}
+
+/// What a whole-file call asks for: the file, its script, the options and the format.
+struct Request<'a> {
+    path: &'a Path,
+    script: Option<Script>,
+    options: SyncOptions,
+    format: CueFormat,
+    fps: u32,
+}
+
+impl<'a> Request<'a> {
+    /// Reads a whole-file call's arguments; a script that is not UTF-8 is MP_STATUS_SCRIPT.
+    fn read(
+        path: *const c_char,
+        dialog: *const c_char,
+        fps: u32,
+        set: u32,
+        format: u32,
+    ) -> Result<Request<'a>, Failure> {
         let path = Path::new(utf8(path, "path")?);
         let format = cue_format(format)?;
         let options = SyncOptions {
@@ -161,41 +257,25 @@ pub extern "C" fn mp_sync_file_dialog(
                     .map_err(|e| Failure::new(MpStatus::Script, e))?,
             ),
         };
-        // SAFETY: NULL or a model from this library.
-        let builtin_model;
-        let model = match unsafe { model.as_ref() } {
-            Some(model) => &model.0,
-            None => {
-                builtin_model = builtin()?;
-                &builtin_model
-            }
-        };
-        let audio_failure = |e: SyncError| Failure::new(MpStatus::Audio, e);
-        let (track, notes) = match &script {
-            None => {
-                let synced = sync_file(model, path, &options).map_err(audio_failure)?;
-                (synced.track, synced.audio.warnings)
-            }
-            Some(script) => {
-                let phone_models =
-                    load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))?;
-                let dialog = Dialog {
-                    script,
-                    phone_models: &phone_models,
-                };
-                let decoded = decode_file(path, &options).map_err(audio_failure)?;
-                let transcribed = sync_transcript(model, dialog, &decoded, &options)
-                    .map_err(transcript_failure)?;
-                let mut notes = decoded.audio.warnings.clone();
-                notes.extend(mouthpiece_sync::warnings(
-                    &transcribed.alignment,
-                    "dialog",
-                    &decoded.sound_file,
-                ));
-                (transcribed.track, notes)
-            }
-        };
-        let text = write_track(&track, options.set, format, fps)?;
+        Ok(Request {
+            path,
+            script,
+            options,
+            format,
+            fps,
+        })
+    }
+
+    /// Writes the cue file into `*out` and, unless `warnings` is NULL, the notes one a line
+    /// into `*warnings`.
+    fn write(
+        &self,
+        track: &CueTrack,
+        notes: Vec<String>,
+        out: *mut *mut c_char,
+        warnings: *mut *mut c_char,
+    ) -> Result<(), Failure> {
+        let text = write_track(track, self.options.set, self.format, self.fps)?;
         write_out(out, "out", text.into_raw())?;
         match warnings.is_null() {
             true => Ok(()),
@@ -205,7 +285,22 @@ pub extern "C" fn mp_sync_file_dialog(
                 write_out(warnings, "warnings", lines.into_raw())
             }
         }
-    })
+    }
+}
+
+/// The decoder's warnings, then the script's (words guessed, stretches that did not fit).
+fn transcript_notes(decoded: &Decoded, transcribed: &Transcribed) -> Vec<String> {
+    let mut notes = decoded.audio.warnings.clone();
+    notes.extend(mouthpiece_sync::warnings(
+        &transcribed.alignment,
+        "dialog",
+        &decoded.sound_file,
+    ));
+    notes
+}
+
+fn audio_failure(e: SyncError) -> Failure {
+    Failure::new(MpStatus::Audio, e)
 }
 
 /// The status of a transcript-mode failure: the phone model's, the engine's at a frame rate
@@ -314,7 +409,7 @@ pub extern "C" fn mp_track_free(track: *mut MpTrack) {
     }
 }
 
-fn write_track(
+pub(crate) fn write_track(
     track: &CueTrack,
     set: VisemeSet,
     format: CueFormat,

@@ -346,3 +346,46 @@ fn a_script_gives_transcript_mode_and_its_warnings() {
     );
     assert!(text.is_null());
 }
+
+#[test]
+fn recognition_gives_the_library_s_recognised_cues_with_and_without_a_script() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/librivox");
+    let path = fixtures.join("austen-0870.flac");
+    let clip = CString::new(path.to_str().unwrap()).unwrap();
+    let (ch12, tsv) = (MpVisemeSet::Ch12 as u32, MpCueFormat::Tsv as u32);
+    let sync = |dialog: *const std::ffi::c_char| {
+        let (mut text, mut warnings) = (null_mut(), null_mut());
+        let status = mp_sync_file_recognised(
+            clip.as_ptr(),
+            dialog,
+            24,
+            ch12,
+            tsv,
+            &mut text,
+            &mut warnings,
+        );
+        assert_eq!(status, MpStatus::Ok, "{}", last_error());
+        (take_string(text), take_string(warnings))
+    };
+    let options = mouthpiece_sync::SyncOptions::default();
+    let recogniser =
+        mouthpiece_sync::Recogniser::new(mouthpiece_sync::load_phone_models(&[]).unwrap());
+    let decoded = mouthpiece_sync::decode_file(&path, &options).unwrap();
+    let heard = mouthpiece_sync::sync_recognised(&recogniser, &decoded, &options).unwrap();
+    let expected = write_track(
+        &heard.track,
+        options.set,
+        mouthpiece_io::cues::CueFormat::Tsv,
+        24,
+    );
+    let expected = expected.ok().unwrap();
+    assert_eq!(
+        sync(std::ptr::null()),
+        (expected.into_string().unwrap(), String::new())
+    );
+    // Another language's script is refused whole: recognition's cues, and a warning.
+    let wrong = CString::new("Guten Morgen, wie geht es dir heute? Ich bin müde.").unwrap();
+    let (cues, warnings) = sync(wrong.as_ptr());
+    assert_eq!(cues, sync(std::ptr::null()).0);
+    assert!(warnings.contains("does not match this audio"), "{warnings}");
+}

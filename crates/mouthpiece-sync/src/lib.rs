@@ -26,6 +26,8 @@ pub mod transcript;
 pub use model::{
     builtin_model, load_file_engine, load_model, load_phone_models, FileEngine, ModelSourceError,
 };
+/// The parsed script transcript mode aligns ([`read_script`], [`script_from_utf8`]).
+pub use mouthpiece_align::Script;
 pub use pipeline::{
     decode_buffer, decode_file, decode_stream, first_bad_sample, frame_cue_starts, sync_buffer,
     sync_file, sync_frames, sync_stream, CueStarts, Decoded, SyncError, SyncOptions, Synced,
