@@ -164,8 +164,7 @@ pub extern "C" fn mp_sync_file_dialog(
                 (synced.track, synced.audio.warnings)
             }
             Some(script) => {
-                let phone_models =
-                    load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))?;
+                let phone_models = builtin_phones()?;
                 let dialog = Dialog {
                     script,
                     phone_models: &phone_models,
@@ -173,10 +172,7 @@ pub extern "C" fn mp_sync_file_dialog(
                 let decoded = decode_file(request.path, options).map_err(audio_failure)?;
                 let transcribed = sync_transcript(model, dialog, &decoded, options)
                     .map_err(transcript_failure)?;
-                {
-                    let notes = transcript_notes(&decoded, &transcribed);
-                    (transcribed.track, notes)
-                }
+                with_notes(&decoded, transcribed)
             }
         };
         request.write(&track, notes, out, warnings)
@@ -201,8 +197,7 @@ pub extern "C" fn mp_sync_file_recognised(
     guard(|| {
         let request = Request::read(path, dialog, fps, set, format)?;
         let options = &request.options;
-        let phone_models = load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))?;
-        let recogniser = Recogniser::new(phone_models);
+        let recogniser = Recogniser::new(builtin_phones()?);
         let decoded = decode_file(request.path, options).map_err(audio_failure)?;
         let (track, notes) = match &request.script {
             None => {
@@ -214,10 +209,7 @@ pub extern "C" fn mp_sync_file_recognised(
                 let transcribed =
                     sync_transcript_recognised(&recogniser, script, &decoded, options)
                         .map_err(transcript_failure)?;
-                {
-                    let notes = transcript_notes(&decoded, &transcribed);
-                    (transcribed.track, notes)
-                }
+                with_notes(&decoded, transcribed)
             }
         };
         request.write(&track, notes, out, warnings)
@@ -288,15 +280,21 @@ impl<'a> Request<'a> {
     }
 }
 
-/// The decoder's warnings, then the script's (words guessed, stretches that did not fit).
-fn transcript_notes(decoded: &Decoded, transcribed: &Transcribed) -> Vec<String> {
+/// The track, with the decoder's warnings and then the script's (words guessed, stretches
+/// that did not fit).
+fn with_notes(decoded: &Decoded, transcribed: Transcribed) -> (CueTrack, Vec<String>) {
     let mut notes = decoded.audio.warnings.clone();
     notes.extend(mouthpiece_sync::warnings(
         &transcribed.alignment,
         "dialog",
         &decoded.sound_file,
     ));
-    notes
+    (transcribed.track, notes)
+}
+
+/// The built-in phone models.
+fn builtin_phones() -> Result<Vec<mouthpiece_core::Model>, Failure> {
+    load_phone_models(&[]).map_err(|e| Failure::new(MpStatus::Model, e))
 }
 
 fn audio_failure(e: SyncError) -> Failure {

@@ -3,34 +3,15 @@
 //! back take them, and a script refused whole gives them byte for byte; closures rise with the
 //! closed-lips bias.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use common::{decoded, script_of};
 use mouthpiece_align::Script;
 use mouthpiece_core::{Fps, Viseme};
-use mouthpiece_io::audio::stream_audio;
 use mouthpiece_sync::{
-    builtin_model, decode_stream, load_phone_models, read_script, recognise_frames,
-    sync_recognised, sync_transcript, sync_transcript_recognised, Decoded, Dialog, Recogniser,
-    SyncOptions, RECOGNITION_CLOSED_LIPS_BIAS,
+    builtin_model, load_phone_models, recognise_frames, sync_recognised, sync_transcript,
+    sync_transcript_recognised, Dialog, Recogniser, SyncOptions, RECOGNITION_CLOSED_LIPS_BIAS,
 };
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/librivox")
-        .join(name)
-}
-
-fn decoded(id: &str) -> Decoded {
-    let path = fixture(&format!("{id}.flac"));
-    decode_stream(&SyncOptions::default(), format!("{id}.flac"), |on_block| {
-        stream_audio(&path, on_block)
-    })
-    .unwrap()
-}
-
-fn script_of(id: &str) -> Script {
-    read_script(&fixture(&format!("{id}.txt"))).unwrap()
-}
 
 fn recogniser() -> Recogniser {
     Recogniser::new(load_phone_models(&[]).unwrap())

@@ -2,37 +2,19 @@
 //! around the stretches that fall back, not at all where the script fits, and for the whole
 //! file where the script is refused, whose cues are then those of the audio alone.
 
+mod common;
+
 use std::cell::RefCell;
 use std::ops::Range;
-use std::path::{Path, PathBuf};
 
+use common::{decoded, fixture, script_of};
 use mouthpiece_align::{Note, Script};
 use mouthpiece_core::{Fps, Model, Viseme};
-use mouthpiece_io::audio::stream_audio;
 use mouthpiece_io::cues::{cues_to_string, CueFormat, WriteOptions};
 use mouthpiece_sync::{
-    builtin_model, decode_stream, load_phone_models, sync_file, sync_frames, sync_transcript,
+    builtin_model, load_phone_models, sync_file, sync_frames, sync_transcript,
     sync_transcript_with, Decoded, Dialog, SyncError, SyncOptions, Transcribed, FALLBACK_MARGIN_S,
 };
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/librivox")
-        .join(name)
-}
-
-fn decoded(id: &str) -> Decoded {
-    let path = fixture(&format!("{id}.flac"));
-    let name = format!("{id}.flac");
-    decode_stream(&SyncOptions::default(), name, |on_block| {
-        stream_audio(&path, on_block)
-    })
-    .unwrap()
-}
-
-fn script_of(id: &str) -> Script {
-    mouthpiece_sync::read_script(&fixture(&format!("{id}.txt"))).unwrap()
-}
 
 /// austen-0870's script with a word the reader does not say ("how much banana there"): a
 /// stretch that must fall back whatever the phone models.
