@@ -432,8 +432,8 @@ struct Engines {
     script_phones: Vec<Model>,
 }
 
-/// Loads the engines once, before any file is decoded: a lip-sync model the engine cannot run,
-/// or a decision option the engine does not have, fails here.
+/// Loads the engines once, before any file is decoded: a model that cannot be had, or a
+/// lip-sync model the engine cannot run at `--fps`, fails here.
 fn load_engines(args: &SyncArgs) -> Result<Engines> {
     let transcript = args.dialog.is_some() || args.dialog_auto;
     let file = match load_file_engine(args.model.as_deref(), args.live_model, &args.phone_model)? {
