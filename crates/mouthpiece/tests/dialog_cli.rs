@@ -68,6 +68,40 @@ fn succeeds_warning(out: &Output, text: &str) {
     assert!(stderr(out).contains(text), "{}", stderr(out));
 }
 
+/// Without a script, `--phones` writes the phones recognition heard: a phones tier, the same
+/// phones as `label` reads with the plain decision, and words with no text.
+#[test]
+fn recognition_writes_the_phones_it_heard() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clip = librivox("austen-0880.flac");
+    let grid = tmp.path().join("heard.TextGrid");
+    let out = run(&[
+        "sync",
+        arg(&clip),
+        "--closed-lips",
+        "0",
+        "--phones",
+        arg(&grid),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let heard = mouthpiece_io::labels::read_textgrid(&grid).unwrap();
+    let tier = |grid: &mouthpiece_io::labels::TextGrid, name: &str| {
+        let tier = grid.tiers.iter().find(|t| t.name == name).unwrap();
+        tier.intervals
+            .iter()
+            .map(|i| i.text.clone())
+            .collect::<Vec<_>>()
+    };
+    assert!(tier(&heard, "words").iter().all(String::is_empty));
+    let labelled = tmp.path().join("labelled");
+    let out = run(&["label", arg(&clip), "-o", arg(&labelled), "-q"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let read = mouthpiece_io::labels::read_textgrid(&labelled.join("austen-0880.TextGrid"));
+    let phones = tier(&heard, "phones");
+    assert!(phones.len() > 20, "{phones:?}");
+    assert_eq!(phones, tier(&read.unwrap(), "phones"));
+}
+
 #[test]
 fn refused_combinations_exit_2_before_any_audio_is_read() {
     let tmp = tempfile::tempdir().unwrap();
@@ -78,8 +112,8 @@ fn refused_combinations_exit_2_before_any_audio_is_read() {
     let out_dir = tmp.path().join("out");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
-            vec!["sync", clip, "--phones", "p.tsv"],
-            "--phones writes the phones transcript mode aligns",
+            vec!["sync", clip, "--live-model", "--phones", "p.tsv"],
+            "a lip-sync model hears none",
         ),
         (
             vec![
@@ -311,10 +345,11 @@ fn dialog_auto_finds_scripts_beside_the_audio_and_names_the_missing() {
     assert!(out_dir.join("austen-0880.tsv").is_file());
     assert!(out_dir.join("austen-0880.TextGrid").is_file());
     assert!(out_dir.join("austen-0870.tsv").is_file());
-    assert!(
-        !out_dir.join("austen-0870.TextGrid").exists(),
-        "no script, no phones"
-    );
+    // No script: the phones recognition heard, with no words.
+    let heard = mouthpiece_io::labels::read_textgrid(&out_dir.join("austen-0870.TextGrid"));
+    let heard = heard.unwrap();
+    let words = heard.tiers.iter().find(|t| t.name == "words").unwrap();
+    assert!(words.intervals.iter().all(|i| i.text.is_empty()));
 }
 
 /// The real phone model on files with known phone times: six dev recordings (TF2, SM2) with

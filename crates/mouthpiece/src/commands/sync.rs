@@ -26,6 +26,7 @@ use crate::fps::parse_fps;
 use crate::model_source::{load_file_engine, load_phone_models};
 use crate::progress::progress_bar;
 use mouthpiece::transcript;
+use mouthpiece_align::Alignment;
 use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
 
 #[derive(Args)]
@@ -34,6 +35,7 @@ use mouthpiece_io::labels::{write_phone_table, PhoneFormat};
     "mouthpiece sync dialogue.wav -o dialogue.json      JSON, from the extension",
     "mouthpiece sync scenes/ -f dat --fps 30 -o cues/   a folder, mirrored into cues/",
     "cat take.flac | mouthpiece sync - --set rhubarb    audio on standard input",
+    "mouthpiece sync take.wav --phones take.TextGrid    also the phones recognition heard",
     "mouthpiece sync line.wav --dialog line.txt --phones line.TextGrid   transcript mode",
     "mouthpiece sync scenes/ --dialog-auto -o cues/     each file's same-name .txt as its script"
 ))]
@@ -95,8 +97,9 @@ pub struct SyncArgs {
     /// alone, with a warning.
     #[arg(long)]
     dialog_auto: bool,
-    /// Also write the aligned words and phones (transcript mode): FILE.tsv or FILE.TextGrid for
-    /// one input, or `tsv` / `textgrid` to write NAME.phones.tsv / NAME.TextGrid beside each
+    /// Also write the phones: those aligned to the script (with its words) in transcript mode,
+    /// else those phone recognition heard; FILE.tsv or FILE.TextGrid for one input, or `tsv` /
+    /// `textgrid` to write NAME.phones.tsv / NAME.TextGrid beside each
     /// cue file.
     #[arg(long, value_name = "FILE|tsv|textgrid")]
     phones: Option<PathBuf>,
@@ -223,14 +226,15 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
             args.fps.as_f64().round()
         )));
     }
-    if args.phones.is_some() && args.dialog.is_none() && !args.dialog_auto {
-        return Err(usage(
-            "--phones writes the phones transcript mode aligns: add --dialog SCRIPT.txt (or \
-             --dialog-auto)",
-        ));
-    }
     let lip_sync_model = args.model.is_some() || args.live_model;
     let transcript = args.dialog.is_some() || args.dialog_auto;
+    if args.phones.is_some() && lip_sync_model && !transcript {
+        return Err(usage(
+            "--phones writes the phones transcript mode aligns or phone recognition hears, and \
+             a lip-sync model hears none: add --dialog SCRIPT.txt (or --dialog-auto), or drop \
+             --model/--live-model",
+        ));
+    }
     if !args.phone_model.is_empty() && lip_sync_model && !transcript && !args.quiet {
         eprintln!(
             "warning: --phone-model has no effect with --model or --live-model unless --dialog \
@@ -496,8 +500,10 @@ fn sync_one(
         }
         (FileEngine::Recognition(recogniser), None) => {
             let decoded = decoded()?;
+            let heard = sync_recognised(recogniser, &decoded, options)?;
+            write_phones(job.phones.as_ref(), &heard.alignment, &decoded)?;
             Synced {
-                track: sync_recognised(recogniser, &decoded, options)?.track,
+                track: heard.track,
                 audio: decoded.audio,
             }
         }
@@ -573,6 +579,7 @@ fn check_transcript_inputs(args: &SyncArgs, inputs: &[Input]) -> Result<()> {
 /// anything is decoded.
 fn plan_transcripts(args: &SyncArgs, targets: Vec<(Source, Target)>) -> Result<Vec<Job>> {
     let phones = phones_request(args)?;
+    let lip_sync_model = args.model.is_some() || args.live_model;
     let mut jobs = Vec::with_capacity(targets.len());
     for (source, target) in targets {
         let script = match (&args.dialog, args.dialog_auto) {
@@ -595,8 +602,8 @@ fn plan_transcripts(args: &SyncArgs, targets: Vec<(Source, Target)>) -> Result<V
         jobs.push(Job {
             source,
             target,
-            // No script, no phones.
-            phones: phones.filter(|_| script.is_some()),
+            // Without a script, only recognition hears phones.
+            phones: phones.filter(|_| script.is_some() || !lip_sync_model),
             script,
         });
     }
@@ -619,11 +626,11 @@ fn phones_request(args: &SyncArgs) -> Result<Option<PhonesRequest>> {
         "tsv" => PhonesRequest::Beside(PhoneFormat::Tsv),
         "textgrid" => PhonesRequest::Beside(PhoneFormat::TextGrid),
         _ => match PhoneFormat::from_path(value) {
-            Some(format) if args.dialog.is_some() => PhonesRequest::File(value.clone(), format),
+            Some(format) if one_input(args) => PhonesRequest::File(value.clone(), format),
             Some(_) => {
                 return Err(usage(
-                    "--phones FILE takes one input (with --dialog); for batches pass --phones \
-                     tsv or --phones textgrid to write each file's phones beside its cues",
+                    "--phones FILE takes one input; for batches pass --phones tsv or --phones \
+                     textgrid to write each file's phones beside its cues",
                 ))
             }
             None => {
@@ -635,6 +642,11 @@ fn phones_request(args: &SyncArgs) -> Result<Option<PhonesRequest>> {
         },
     };
     Ok(Some(request))
+}
+
+/// One input, not a folder.
+fn one_input(args: &SyncArgs) -> bool {
+    matches!(args.inputs.as_slice(), [input] if !input.is_dir())
 }
 
 /// `cues/take1.tsv` → `cues/take1.phones.tsv` or `cues/take1.TextGrid`.
@@ -725,11 +737,21 @@ fn transcribe(
             eprintln!("warning: {warning}");
         }
     }
-    if let Some((path, format)) = phones {
-        let mut bytes = Vec::new();
-        let grid = transcript::phone_grid(alignment, decoded.audio.duration_s);
-        write_phone_table(&grid, *format, &mut bytes)?;
-        std::fs::write(path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
-    }
+    write_phones(phones, alignment, decoded)?;
     Ok(transcribed.track)
+}
+
+/// Writes the alignment's words and phones where `--phones` asked for them.
+fn write_phones(
+    phones: Option<&(PathBuf, PhoneFormat)>,
+    alignment: &Alignment,
+    decoded: &Decoded,
+) -> Result<()> {
+    let Some((path, format)) = phones else {
+        return Ok(());
+    };
+    let mut bytes = Vec::new();
+    let grid = transcript::phone_grid(alignment, decoded.audio.duration_s);
+    write_phone_table(&grid, *format, &mut bytes)?;
+    std::fs::write(path, &bytes).with_context(|| format!("cannot write {}", path.display()))
 }
