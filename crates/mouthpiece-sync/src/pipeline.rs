@@ -67,7 +67,7 @@ pub enum SyncError {
         byte: usize,
     },
     /// The phone model cannot run on this audio or gives no phone posteriors.
-    #[error("{audio}: transcript mode failed: the phone model cannot be used: {detail}")]
+    #[error("{audio}: the phone model cannot be used: {detail}")]
     PhoneModel {
         /// The audio's name.
         audio: String,

@@ -197,7 +197,8 @@ impl LipSyncer for Recognition {
     }
 
     fn frames(&self, config: EngineConfig, samples: &[f32]) -> Result<Vec<Viseme>, String> {
-        recognise_frames(&self.0, samples, "", config.fps).map_err(|e| e.to_string())
+        // The evaluation names the file before the message.
+        recognise_frames(&self.0, samples, "recognition", config.fps).map_err(|e| e.to_string())
     }
 }
 
