@@ -8,10 +8,12 @@
 # The sync batch summaries give the speed (one core: RAYON_NUM_THREADS=1; "× real time"
 # includes decoding, the engine, the phone model and the alignment).
 #   MODEL=VISEME_MODEL tools/eval-dialog.sh [--phone-model FILE]...   (once per model of an ensemble)
-# Held-out figures need models trained without the dev speakers: MODEL names the audio-only
-# viseme model (tools/train-default-model.sh writes target/default-model/trainsplit.safetensors;
-# the built-in model has heard TF2 and SM2), --phone-model a train-split phone model. Without
-# them the built-in models are used, and eval warns that the speakers overlap.
+# Held-out figures need models trained without the dev speakers: --phone-model a train-split
+# phone model; where a script falls back, phone recognition with those models (sync's default),
+# or with MODEL= a lip-sync model file (tools/train-default-model.sh writes
+# target/default-model/trainsplit.safetensors). Without them the built-in models are used (they
+# have heard TF2 and SM2), and eval warns that the speakers overlap. The engine's row is MODEL's,
+# else the built-in live model's.
 # Needs ../shared (VCC2016, research licence).
 set -euo pipefail
 cd "$(dirname "$0")/.."
