@@ -12,8 +12,7 @@
 # phone model; where a script falls back, phone recognition with those models (sync's default),
 # or with MODEL= a lip-sync model file (tools/train-default-model.sh writes
 # target/default-model/trainsplit.safetensors). Without them the built-in models are used (they
-# have heard TF2 and SM2), and eval warns that the speakers overlap. The engine's row is MODEL's,
-# else the built-in live model's.
+# have heard TF2 and SM2), and eval warns that the speakers overlap.
 # Needs ../shared (VCC2016, research licence).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -42,7 +41,10 @@ for script in own damaged another; do
   done
 done
 
-# The engine's row is the audio-only baseline on the same files.
-$mp eval "$corpus/eval" --speakers TF2,SM2 "${model[@]}" \
+# The engine's row is the audio-only baseline on the same files: MODEL, else recognition with
+# the same phone models.
+engine=("${model[@]}")
+[ -z "${MODEL:-}" ] && engine=(--recognition "$@")
+$mp eval "$corpus/eval" --speakers TF2,SM2 "${engine[@]}" \
   --compare "$out/cues-own" --compare "$out/cues-damaged" --compare "$out/cues-another" \
   --compare "$shared/reference/rhubarb/vcc2016/dialog/eval" | tee "$out/eval.txt"
