@@ -5,7 +5,6 @@
 
 use std::path::{Path, PathBuf};
 
-use mouthpiece_core::fps::SUPPORTED_FPS;
 use mouthpiece_core::{check_runnable, EngineConfig, EngineError, Model, ModelError, ModelOutputs};
 
 // `build.rs` embeds `models/default.safetensors` and the phone models
@@ -129,15 +128,7 @@ impl FileEngine {
     pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
         match self {
             FileEngine::Visemes(model) => check_runnable(model, config),
-            FileEngine::Recognition(_) => FileEngine::check_fps(config),
-        }
-    }
-
-    /// Whether recognition runs with `config`: at a supported frame rate.
-    pub fn check_fps(config: EngineConfig) -> Result<(), EngineError> {
-        match SUPPORTED_FPS.contains(&config.fps) {
-            true => Ok(()),
-            false => Err(EngineError::Fps(config.fps)),
+            FileEngine::Recognition(recogniser) => recogniser.check_runnable(config),
         }
     }
 }

@@ -7,7 +7,8 @@
 
 use mouthpiece_align::{AlignConfig, Alignment};
 use mouthpiece_core::animator::{animate_frames, AnimatorStyle};
-use mouthpiece_core::{Fps, Model, Viseme};
+use mouthpiece_core::fps::SUPPORTED_FPS;
+use mouthpiece_core::{EngineConfig, EngineError, Fps, Model, Viseme};
 use mouthpiece_io::audio::TARGET_RATE;
 
 use crate::pipeline::{Decoded, SyncError, SyncOptions};
@@ -37,6 +38,15 @@ impl Recogniser {
         Recogniser {
             phone_models,
             closed_lips_bias: RECOGNITION_CLOSED_LIPS_BIAS,
+        }
+    }
+
+    /// Whether recognition runs with `config`: at a supported frame rate (the rule animator
+    /// animates any, but the engine's rates are what every command offers).
+    pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
+        match SUPPORTED_FPS.contains(&config.fps) {
+            true => Ok(()),
+            false => Err(EngineError::Fps(config.fps)),
         }
     }
 

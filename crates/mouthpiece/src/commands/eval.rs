@@ -15,7 +15,7 @@ use mouthpiece_eval::report::{confusion_text, write_confusion12, write_confusion
 use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, LipSyncer, System};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
 use mouthpiece_perturb::Condition;
-use mouthpiece_sync::{recognise_frames, FileEngine, Recogniser};
+use mouthpiece_sync::{recognise_frames, Recogniser};
 
 use crate::commands::decision::DecisionArgs;
 use crate::exit::usage;
@@ -193,7 +193,7 @@ struct Recognition(Recogniser);
 
 impl LipSyncer for Recognition {
     fn check(&self, config: EngineConfig) -> Result<(), EngineError> {
-        FileEngine::check_fps(config)
+        self.0.check_runnable(config)
     }
 
     fn frames(&self, config: EngineConfig, samples: &[f32]) -> Result<Vec<Viseme>, String> {
