@@ -1,8 +1,9 @@
 //! Engine cost: one 10 ms hop of one stream, and offline throughput.
 //!
 //! `cargo bench -p mouthpiece-core --bench engine`. Models of the paper's size (200 hidden) and
-//! the built-in live model's (256 hidden), d = 6, and offline the built-in offline model's (256
-//! hidden each way), with seeded weights: inference cost does not depend on the weights' values.
+//! the built-in live model's (256 hidden), d = 6, and offline the offline lip-sync model's (256
+//! hidden each way, `models/offline.safetensors`), with seeded weights: inference cost does not
+//! depend on the weights' values.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use mouthpiece_core::features::synth::speech_like;
