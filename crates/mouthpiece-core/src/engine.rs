@@ -222,12 +222,18 @@ impl LipSync {
     }
 }
 
+/// Why nothing animates at `config.fps`: it is not one of [`SUPPORTED_FPS`].
+pub fn check_fps(config: EngineConfig) -> Result<(), EngineError> {
+    match SUPPORTED_FPS.contains(&config.fps) {
+        true => Ok(()),
+        false => Err(EngineError::Fps(config.fps)),
+    }
+}
+
 /// Why `model` cannot be run as `config` says by [`sync_samples`] (a live or offline model);
 /// [`LipSync::new`] also refuses offline models.
 pub fn check_runnable(model: &Model, config: EngineConfig) -> Result<(), EngineError> {
-    if !SUPPORTED_FPS.contains(&config.fps) {
-        return Err(EngineError::Fps(config.fps));
-    }
+    check_fps(config)?;
     if model.outputs() != ModelOutputs::Visemes {
         return Err(EngineError::PhoneModel);
     }

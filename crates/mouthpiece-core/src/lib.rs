@@ -57,7 +57,8 @@ pub mod resample;
 pub mod viseme;
 
 pub use engine::{
-    check_runnable, sync_samples, EngineConfig, EngineError, LipSync, OwnedVisemeEvent, VisemeEvent,
+    check_fps, check_runnable, sync_samples, EngineConfig, EngineError, LipSync, OwnedVisemeEvent,
+    VisemeEvent,
 };
 pub use features::{
     extract_features, ConditionerConfig, FeatureConfig, FeatureConfigError, FeatureExtractor,

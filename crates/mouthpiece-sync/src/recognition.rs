@@ -7,8 +7,7 @@
 
 use mouthpiece_align::{AlignConfig, Alignment};
 use mouthpiece_core::animator::{animate_frames, AnimatorStyle};
-use mouthpiece_core::fps::SUPPORTED_FPS;
-use mouthpiece_core::{EngineConfig, EngineError, Fps, Model, Viseme};
+use mouthpiece_core::{check_fps, EngineConfig, EngineError, Fps, Model, Viseme};
 use mouthpiece_io::audio::TARGET_RATE;
 
 use crate::pipeline::{Decoded, SyncError, SyncOptions};
@@ -44,10 +43,7 @@ impl Recogniser {
     /// Whether recognition runs with `config`: at a supported frame rate (the rule animator
     /// animates any, but the engine's rates are what every command offers).
     pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
-        match SUPPORTED_FPS.contains(&config.fps) {
-            true => Ok(()),
-            false => Err(EngineError::Fps(config.fps)),
-        }
+        check_fps(config)
     }
 
     /// The aligner's settings for the search: the defaults and this bias.

@@ -109,6 +109,18 @@ pub struct SyncArgs {
     phone_model: Vec<PathBuf>,
 }
 
+impl SyncArgs {
+    /// Transcript mode: `--dialog` or `--dialog-auto`.
+    fn transcript(&self) -> bool {
+        self.dialog.is_some() || self.dialog_auto
+    }
+
+    /// A lip-sync model instead of phone recognition: `--model` or `--live-model`.
+    fn lip_sync_model(&self) -> bool {
+        self.model.is_some() || self.live_model
+    }
+}
+
 /// Where one input's audio comes from.
 #[derive(Clone)]
 pub(crate) enum Source {
@@ -218,7 +230,7 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
              (or --set toonboom)",
         ));
     }
-    if (args.dialog.is_some() || args.dialog_auto) && args.fps.as_whole().is_none() {
+    if args.transcript() && args.fps.as_whole().is_none() {
         return Err(usage(format!(
             "transcript mode animates whole frame rates only, not {} fps: use --fps {} (or \
              drop --dialog)",
@@ -226,8 +238,7 @@ fn check_flags(args: &SyncArgs, format: CueFormat) -> Result<()> {
             args.fps.as_f64().round()
         )));
     }
-    let lip_sync_model = args.model.is_some() || args.live_model;
-    let transcript = args.dialog.is_some() || args.dialog_auto;
+    let (lip_sync_model, transcript) = (args.lip_sync_model(), args.transcript());
     if args.phones.is_some() && lip_sync_model && !transcript {
         return Err(usage(
             "--phones writes the phones transcript mode aligns or phone recognition hears, and \
@@ -439,7 +450,7 @@ struct Engines {
 /// Loads the engines once, before any file is decoded: a model that cannot be had, or a
 /// lip-sync model the engine cannot run at `--fps`, fails here.
 fn load_engines(args: &SyncArgs) -> Result<Engines> {
-    let transcript = args.dialog.is_some() || args.dialog_auto;
+    let transcript = args.transcript();
     let file = match load_file_engine(args.model.as_deref(), args.live_model, &args.phone_model)? {
         FileEngine::Recognition(recogniser) => {
             FileEngine::Recognition(args.decision.apply_to_recogniser(recogniser))
@@ -479,7 +490,7 @@ fn sync_one(
             .unwrap_or_default(),
     };
     let decode = |on_block: &mut dyn FnMut(&[f32])| stream_source(source, on_block);
-    let transcript = args.dialog.is_some() || args.dialog_auto;
+    let transcript = args.transcript();
     if transcript && job.script.is_none() && !args.quiet {
         let script = source_script(source).unwrap_or_default();
         eprintln!(
@@ -579,7 +590,7 @@ fn check_transcript_inputs(args: &SyncArgs, inputs: &[Input]) -> Result<()> {
 /// anything is decoded.
 fn plan_transcripts(args: &SyncArgs, targets: Vec<(Source, Target)>) -> Result<Vec<Job>> {
     let phones = phones_request(args)?;
-    let lip_sync_model = args.model.is_some() || args.live_model;
+    let lip_sync_model = args.lip_sync_model();
     let mut jobs = Vec::with_capacity(targets.len());
     for (source, target) in targets {
         let script = match (&args.dialog, args.dialog_auto) {
