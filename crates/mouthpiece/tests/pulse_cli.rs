@@ -11,7 +11,7 @@ mod common;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Command, Stdio};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -37,10 +37,16 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// Held by the one [`Pulse`] server that exists at a time. A capture is real time: beside
+/// another test's capture and decoding (two test threads on a 2-core machine) the accuracy
+/// test's capture scored 1.6 points under sync of the same audio, alone within 0.5.
+static ONE_SERVER_AT_A_TIME: Mutex<()> = Mutex::new(());
+
 /// A private PulseAudio server, stopped (and its folder removed) when dropped.
 struct Pulse {
     dir: tempfile::TempDir,
     env: Vec<(String, String)>,
+    _alone: MutexGuard<'static, ()>,
 }
 
 impl Pulse {
@@ -62,6 +68,10 @@ impl Pulse {
             eprintln!("skipping: {note}");
             return None;
         }
+        // A test that failed while holding it poisoned it; the server it guarded is gone.
+        let alone = ONE_SERVER_AT_A_TIME
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
         let dir = tempfile::tempdir().unwrap();
         let server = dir.path().join("server");
         let (r, c) = (rate.to_string(), channels.to_string());
@@ -72,7 +82,11 @@ impl Pulse {
             .filter_map(|l| l.strip_prefix("export ")?.split_once('='))
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect();
-        Some(Pulse { dir, env })
+        Some(Pulse {
+            dir,
+            env,
+            _alone: alone,
+        })
     }
 
     fn server(&self) -> PathBuf {
@@ -442,7 +456,7 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
     assert!(live.wait_until(Duration::from_secs(10), |l| l.visemes() > 0));
     pulse.play(&concatenation);
     std::thread::sleep(Duration::from_millis(500));
-    let (lines, _) = live.stop(Duration::from_secs(10));
+    let (lines, err) = live.stop(Duration::from_secs(10));
     let captured = frames(&lines);
     let live_acc = score(&captured);
 
@@ -466,7 +480,7 @@ fn dev_recordings_through_the_server_score_within_a_point_of_sync() {
     );
     assert!(
         live_acc >= same_delay_acc - 0.01,
-        "through PulseAudio {live_acc:.4}, sync of the same audio {same_delay_acc:.4}"
+        "through PulseAudio {live_acc:.4}, sync of the same audio {same_delay_acc:.4}\n{err}"
     );
 }
 
