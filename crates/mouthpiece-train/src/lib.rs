@@ -44,6 +44,7 @@ pub mod dataset;
 pub mod error;
 pub mod export;
 pub mod network;
+pub mod phone_teacher;
 pub mod pipeline;
 pub mod recipe;
 pub mod recurrence;
