@@ -44,7 +44,6 @@ pub mod dataset;
 pub mod error;
 pub mod export;
 pub mod network;
-pub mod phone_teacher;
 pub mod pipeline;
 pub mod recipe;
 pub mod recurrence;

@@ -7,8 +7,7 @@
 //! A bidirectional (offline) teacher knows what the live student, 60 ms ahead, must guess; its
 //! probabilities say which confusions are plausible where a one-hot reference says nothing.
 //! Several teachers of the student's own kind (an ensemble of seeds) pass on most of what their
-//! mean knows to one model that costs one model's time. A phone model can teach a lip-sync
-//! model: its phones become visemes by the reference's rule ([`crate::phone_teacher`]).
+//! mean knows to one model that costs one model's time.
 
 use std::path::{Path, PathBuf};
 
@@ -19,7 +18,6 @@ use rayon::prelude::*;
 
 use crate::dataset::Dataset;
 use crate::error::{Result, TrainError};
-use crate::phone_teacher;
 use crate::pipeline::{describe_model_file, load_model_file};
 
 /// The loaded teacher models.
@@ -29,8 +27,8 @@ pub struct Teachers {
 }
 
 impl Teachers {
-    /// Reads `paths`: models with the student's outputs, or phone models for a viseme student,
-    /// and the student's features (the teachers read the student's feature frames).
+    /// Reads `paths`: models with the student's outputs and features (the teachers read the
+    /// student's feature frames).
     pub fn load(
         paths: &[PathBuf],
         outputs: ModelOutputs,
@@ -52,10 +50,7 @@ impl Teachers {
             let mut soft = vec![0.0f32; steps * self.outputs.classes()];
             for (_, model) in &self.models {
                 // The features hold the silence tail after the audio, so the last d steps come out.
-                let mut probs = posteriors_of_frames(model, u.features.clone(), steps).probs;
-                if model.outputs() != self.outputs {
-                    probs = phone_teacher::viseme_targets(&probs, steps);
-                }
+                let probs = posteriors_of_frames(model, u.features.clone(), steps).probs;
                 soft.iter_mut().zip(probs).for_each(|(s, p)| *s += p);
             }
             let share = 1.0 / self.models.len() as f32;
@@ -92,12 +87,9 @@ fn load_teacher(path: &Path, outputs: ModelOutputs, features: &FeatureConfig) ->
             path.display()
         )))
     };
-    let phones_teach_visemes =
-        (model.outputs(), outputs) == (ModelOutputs::Phones, ModelOutputs::Visemes);
-    if model.outputs() != outputs && !phones_teach_visemes {
+    if model.outputs() != outputs {
         return refuse(format!(
-            "its outputs are {} where the run trains {}: a teacher gives what the student learns \
-             (or phones, for a lip-sync model)",
+            "its outputs are {} where the run trains {}: a teacher gives what the student learns",
             model.metadata().viseme_set,
             outputs.set_id()
         ));

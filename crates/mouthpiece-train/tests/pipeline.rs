@@ -400,16 +400,9 @@ fn a_teacher_takes_its_share_of_the_targets_and_is_named_in_the_provenance() {
     let mut phones = fx.job("phones", 1);
     phones.outputs = ModelOutputs::Phones;
     train(&phones);
-    // A phone model teaches a lip-sync model visemes (the rule's, crate::phone_teacher).
     let mut phone_teacher = student.clone();
     phone_teacher.teachers = vec![fx.model_path("phones")];
-    let taught_by_phones = Model::from_bytes(&train(&phone_teacher).1).unwrap();
-    assert_eq!(taught_by_phones.outputs(), ModelOutputs::Visemes);
-    assert_ne!(taught_by_phones.weights(), model.weights());
-    assert_ne!(
-        taught_by_phones.weights(),
-        Model::from_bytes(&plain).unwrap().weights()
-    );
+    refused(&phone_teacher, "a teacher gives what the student learns");
     let mut phone_student = fx.job("phone-student", 1);
     phone_student.outputs = ModelOutputs::Phones;
     phone_student.recipe.distill = 0.5;

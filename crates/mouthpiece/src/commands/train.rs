@@ -72,9 +72,8 @@ pub struct TrainArgs {
     init: Option<PathBuf>,
     /// Knowledge distillation: this model's probabilities (the mean of several, if repeated)
     /// become a share of every training step's target, with --set distill=W (the share,
-    /// 0 < W <= 1). A teacher is of the kind trained (a phone model for --targets phones), or a
-    /// phone model for a lip-sync model (its phones become visemes by the reference rule, at
-    /// 24 fps). An offline model makes a good teacher: it hears the future.
+    /// 0 < W <= 1). A teacher is of the kind trained (a phone model for --targets phones). An
+    /// offline model makes a good teacher: it hears the future.
     #[arg(long, value_name = "MODEL")]
     teacher: Vec<PathBuf>,
     /// Signal augmentation, overriding the recipe's: a comma-separated list of speed, vtlp,
