@@ -39,7 +39,8 @@ fn repo() -> PathBuf {
 
 /// Held by the one [`Pulse`] server that exists at a time. A capture is real time: beside
 /// another test's capture and decoding (two test threads on a 2-core machine) the accuracy
-/// test's capture scored 1.6 points under sync of the same audio, alone within 0.5.
+/// test's capture scored 1.6 and 1.7 points under sync of the same audio and failed; one at a
+/// time it passed (80.4% against 76.2%, 2026-12-24).
 static ONE_SERVER_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// A private PulseAudio server, stopped (and its folder removed) when dropped.
