@@ -24,7 +24,8 @@ pub mod recognition;
 pub mod transcript;
 
 pub use model::{
-    builtin_model, load_file_engine, load_model, load_phone_models, FileEngine, ModelSourceError,
+    builtin_model, load_file_engine, load_model, load_phone_models, read_model_file, FileEngine,
+    ModelSourceError,
 };
 /// The parsed script transcript mode aligns ([`read_script`], [`script_from_utf8`]).
 pub use mouthpiece_align::Script;

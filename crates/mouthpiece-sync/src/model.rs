@@ -5,7 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use mouthpiece_core::{check_runnable, EngineConfig, EngineError, Model, ModelError, ModelOutputs};
+use mouthpiece_core::{
+    check_fps, check_runnable, EngineConfig, EngineError, Model, ModelError, ModelOutputs,
+};
 
 // `build.rs` embeds `models/default.safetensors` and the phone models
 // `models/phones.safetensors`, `phones-2.safetensors`, … when they exist at build time.
@@ -124,11 +126,12 @@ pub enum FileEngine {
 
 impl FileEngine {
     /// Whether the engine runs with `config`: a lip-sync model the engine can run
-    /// ([`check_runnable`]), or recognition at a supported frame rate.
+    /// ([`check_runnable`]), or recognition at a supported frame rate (the rule animator
+    /// animates any, but the engine's rates are what every command offers).
     pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
         match self {
             FileEngine::Visemes(model) => check_runnable(model, config),
-            FileEngine::Recognition(recogniser) => recogniser.check_runnable(config),
+            FileEngine::Recognition(_) => check_fps(config),
         }
     }
 }
@@ -160,14 +163,7 @@ fn load(path: Option<&Path>, wanted: ModelOutputs) -> Result<Model, ModelSourceE
         };
         return builtin_from(builtin.ok_or(ModelSourceError::NoBuiltin(wanted))?, wanted);
     };
-    let bytes = std::fs::read(path).map_err(|detail| ModelSourceError::Read {
-        path: path.to_path_buf(),
-        detail,
-    })?;
-    let model = Model::from_bytes(&bytes).map_err(|detail| ModelSourceError::Invalid {
-        path: path.to_path_buf(),
-        detail,
-    })?;
+    let model = read_model_file(path)?;
     match model.outputs() == wanted {
         true => Ok(model),
         false => Err(ModelSourceError::WrongKind {
@@ -176,4 +172,16 @@ fn load(path: Option<&Path>, wanted: ModelOutputs) -> Result<Model, ModelSourceE
             wanted,
         }),
     }
+}
+
+/// The model file at `path`, whatever it gives (a lip-sync or a phone model: `info -m`).
+pub fn read_model_file(path: &Path) -> Result<Model, ModelSourceError> {
+    let bytes = std::fs::read(path).map_err(|detail| ModelSourceError::Read {
+        path: path.to_path_buf(),
+        detail,
+    })?;
+    Model::from_bytes(&bytes).map_err(|detail| ModelSourceError::Invalid {
+        path: path.to_path_buf(),
+        detail,
+    })
 }

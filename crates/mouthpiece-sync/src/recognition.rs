@@ -7,7 +7,7 @@
 
 use mouthpiece_align::{AlignConfig, Alignment};
 use mouthpiece_core::animator::{animate_frames, AnimatorStyle};
-use mouthpiece_core::{check_fps, EngineConfig, EngineError, Fps, Model, Viseme};
+use mouthpiece_core::{Fps, Model, Viseme};
 use mouthpiece_io::audio::TARGET_RATE;
 
 use crate::pipeline::{Decoded, SyncError, SyncOptions};
@@ -38,12 +38,6 @@ impl Recogniser {
             phone_models,
             closed_lips_bias: RECOGNITION_CLOSED_LIPS_BIAS,
         }
-    }
-
-    /// Whether recognition runs with `config`: at a supported frame rate (the rule animator
-    /// animates any, but the engine's rates are what every command offers).
-    pub fn check_runnable(&self, config: EngineConfig) -> Result<(), EngineError> {
-        check_fps(config)
     }
 
     /// The aligner's settings for the search: the defaults and this bias.

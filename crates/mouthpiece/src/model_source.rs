@@ -12,6 +12,11 @@ pub fn load_model(path: Option<&Path>) -> Result<Model> {
     Ok(mouthpiece_sync::load_model(path)?)
 }
 
+/// Reads the model file `path`, a lip-sync or a phone model.
+pub fn read_model_file(path: &Path) -> Result<Model> {
+    Ok(mouthpiece_sync::read_model_file(path)?)
+}
+
 /// Loads the engine for files (`sync`, `rhubarb`): the lip-sync model `path`, the built-in
 /// live model if `live`, else phone recognition ([`mouthpiece_sync::load_file_engine`]).
 pub fn load_file_engine(path: Option<&Path>, live: bool, phones: &[PathBuf]) -> Result<FileEngine> {

@@ -12,7 +12,7 @@ use common::{
     arg, assert_error_line, clip, error_line, fixtures, mouthpiece, seeded_model, stderr,
     sync_clip, with_seeded_model,
 };
-use mouthpiece_core::Model;
+use mouthpiece_core::{Model, ModelOutputs};
 
 #[test]
 fn every_usage_error_exits_2_and_every_input_failure_1() {
@@ -442,6 +442,21 @@ fn info_summarises_provenance_in_words_and_keeps_json_for_json() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["metadata"]["provenance"]["data"]["files"], 12);
     assert_eq!(json["metadata"]["closed_lips_bias"], 1.0);
+}
+
+#[test]
+fn info_reads_a_phone_model_file_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = Model::seeded_with_outputs(ModelOutputs::Phones, 16, 0, 3);
+    let path = tmp.path().join("phones.safetensors");
+    std::fs::write(&path, model.to_bytes()).unwrap();
+    let out = mouthpiece(&["info", "-m", arg(&path)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("kind:         phones: "), "{text}");
+    let out = mouthpiece(&["info", "-m", arg(&path), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["kind"], "phones");
 }
 
 #[test]

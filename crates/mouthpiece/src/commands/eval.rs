@@ -10,7 +10,7 @@ use crate::progress::progress_bar;
 use anyhow::{Context, Result};
 use clap::Args;
 use mouthpiece_core::animator::AnimatorStyle;
-use mouthpiece_core::{EngineConfig, EngineError, Model, Viseme};
+use mouthpiece_core::{check_fps, EngineConfig, EngineError, Model, Viseme};
 use mouthpiece_eval::report::{confusion_text, write_confusion12, write_confusion_class};
 use mouthpiece_eval::{evaluate_with_progress, EvalOptions, EvalReport, LipSyncer, System};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusOptions};
@@ -192,8 +192,9 @@ enum Engine {
 struct Recognition(Recogniser);
 
 impl LipSyncer for Recognition {
+    /// The rule animator animates any rate, but the engine's are what every command offers.
     fn check(&self, config: EngineConfig) -> Result<(), EngineError> {
-        self.0.check_runnable(config)
+        check_fps(config)
     }
 
     fn frames(&self, config: EngineConfig, samples: &[f32]) -> Result<Vec<Viseme>, String> {

@@ -12,7 +12,7 @@ use serde_json::{Map, Value};
 
 use mouthpiece_core::{Model, ModelOutputs};
 
-use crate::model_source::{describe_source, load_model, load_phone_models};
+use crate::model_source::{describe_source, load_model, load_phone_models, read_model_file};
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
@@ -21,7 +21,7 @@ use crate::model_source::{describe_source, load_model, load_phone_models};
     "mouthpiece info -m my.safetensors --json"
 ))]
 pub struct InfoArgs {
-    /// Lip-sync model file (default: the built-in live model).
+    /// Model file, lip-sync or phones (default: the built-in live model).
     #[arg(long, short = 'm')]
     model: Option<PathBuf>,
     /// The built-in phone models: what `sync` and `rhubarb` recognise phones with unless told
@@ -36,7 +36,10 @@ pub struct InfoArgs {
 
 pub fn run(args: InfoArgs) -> Result<ExitCode> {
     if !args.phones {
-        let model = load_model(args.model.as_deref())?;
+        let model = match &args.model {
+            Some(path) => read_model_file(path)?,
+            None => load_model(None)?,
+        };
         let source = describe_source(args.model.as_deref());
         return print(&describe(&model, &source, args.json)?);
     }
