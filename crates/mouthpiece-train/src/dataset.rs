@@ -23,6 +23,9 @@ use crate::cache::FeatureCache;
 use crate::error::LoadError;
 use crate::rng::Rng;
 
+/// Labels and features are per 10 ms step.
+pub const STEPS_PER_SECOND: u32 = 100;
+
 /// Frames of trailing silence kept after each utterance; the largest usable shift d.
 pub const TAIL_FRAMES: usize = 32;
 
@@ -374,7 +377,7 @@ fn step_classes(intervals: &[PhoneInterval], classes: &[u8], steps: usize) -> Ve
     let mut next = 0;
     (0..steps)
         .map(|s| {
-            let centre = (s as f64 + 0.5) / 100.0;
+            let centre = (s as f64 + 0.5) / f64::from(STEPS_PER_SECOND);
             while next < intervals.len() && intervals[next].end <= centre {
                 next += 1;
             }
@@ -437,7 +440,7 @@ pub fn warped_features_with_tail(
 /// Refuses label files that cannot belong to the audio: empty audio, or a track that ends well
 /// before or after it.
 fn check_durations(steps: usize, frames: usize, item: &CorpusItem) -> Result<(), LoadError> {
-    let audio_s = steps as f64 / 100.0;
+    let audio_s = steps as f64 / f64::from(STEPS_PER_SECOND);
     let labels_s = frames as f64 / f64::from(TARGET_FPS);
     if steps == 0 {
         return Err(LoadError::NoAudio);

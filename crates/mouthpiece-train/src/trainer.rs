@@ -9,7 +9,11 @@
 use std::time::Instant;
 
 use candle_core::{Device, Tensor};
+use mouthpiece_core::decision::Decision;
+use mouthpiece_core::filter::VisemeFilter;
+use mouthpiece_core::model::lstm::softmax;
 use mouthpiece_core::model::LstmWeights;
+use mouthpiece_core::{Fps, Viseme, NUM_VISEMES};
 use serde::{Deserialize, Serialize};
 
 use crate::adam::{clip_global_norm, Adam};
@@ -18,7 +22,7 @@ use crate::batch::{
     build_batch, count_correct, plan_epoch, plan_eval, segments, Batch, Segment, TargetMix,
 };
 use crate::copies::choose_copies;
-use crate::dataset::{Dataset, NormStats};
+use crate::dataset::{Dataset, NormStats, STEPS_PER_SECOND};
 use crate::error::{Result, TrainError};
 use crate::network::{mouth_class_cross_entropy, weighted_cross_entropy, Network};
 use crate::recipe::Recipe;
@@ -41,6 +45,11 @@ pub struct EpochRecord {
     pub val_loss: f64,
     /// Validation accuracy per scored 10 ms step (no dropout): the early-stopping criterion.
     pub val_accuracy: f64,
+    /// Mouth-class accuracy of the validation tracks the engine would show: each step decided
+    /// at the recipe's closed-lips bias, filtered, at 24 fps ([`decided_frames`]); `None` for
+    /// a phone model.
+    #[serde(default)]
+    pub val_mouth_class: Option<f64>,
     /// Seconds spent on the training batches.
     pub train_seconds: f64,
     /// Seconds spent on validation.
@@ -205,7 +214,9 @@ pub fn train(
         let train_seconds = started.elapsed().as_secs_f64();
         let started = Instant::now();
         let judged = state.judged_network()?;
-        let (val_loss, val_accuracy) = evaluate(&judged, val_set, &val_segs, recipe.shift)?;
+        let decision = Decision::new(recipe.closed_lips_bias);
+        let val = evaluate(&judged, val_set, &val_segs, recipe.shift, decision)?;
+        let val_accuracy = val.step_accuracy;
         let improved = state
             .best
             .as_ref()
@@ -214,8 +225,9 @@ pub fn train(
             epoch,
             train_loss,
             train_accuracy,
-            val_loss,
+            val_loss: val.loss,
             val_accuracy,
+            val_mouth_class: (val.frames.frames > 0).then(|| val.frames.mouth_class()),
             train_seconds,
             val_seconds: started.elapsed().as_secs_f64(),
             improved,
@@ -339,24 +351,103 @@ fn dropout_mask(rows: usize, hidden: usize, p: f32, rng: &mut Rng) -> Result<Opt
     Ok(Some(Tensor::from_vec(mask, (rows, hidden), &Device::Cpu)?))
 }
 
-/// (mean cross-entropy, accuracy) per scored 10 ms step of whole utterances, without dropout.
+/// What validation measures of a network, without dropout, on whole utterances.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Validation {
+    /// Mean cross-entropy per scored 10 ms step.
+    pub loss: f64,
+    /// Accuracy per scored 10 ms step (the network's argmax).
+    pub step_accuracy: f64,
+    /// The decided 24 fps tracks ([`decided_frames`]).
+    pub frames: FrameCounts,
+}
+
+/// Validation figures of `net` on `segs` (whole utterances) at temporal shift `shift`, its
+/// tracks decided by `decision`.
 pub fn evaluate(
     net: &Network,
     data: &Dataset,
     segs: &[Segment],
     shift: usize,
-) -> Result<(f64, f64)> {
+    decision: Decision,
+) -> Result<Validation> {
     let (mut loss_sum, mut correct, mut scored) = (0.0, 0usize, 0usize);
+    let mut frames = FrameCounts::default();
     for_each_eval_batch(net, data, segs, shift, |batch, logits| {
         let loss = weighted_cross_entropy(logits, &batch.loss_weights)?.to_scalar::<f32>()?;
         loss_sum += f64::from(loss) * batch.scored as f64;
         let values = logits.flatten_all()?.to_vec1::<f32>()?;
         correct += count_correct(&values, net.classes(), &batch.targets);
         scored += batch.scored;
+        if net.classes() == NUM_VISEMES {
+            frames.add(decided_frames(&values, batch, decision));
+        }
         Ok(())
     })?;
     let n = scored.max(1) as f64;
-    Ok((loss_sum / n, correct as f64 / n))
+    Ok(Validation {
+        loss: loss_sum / n,
+        step_accuracy: correct as f64 / n,
+        frames,
+    })
+}
+
+/// The frame rate validation scores the decided tracks at: the one `eval` reports.
+const VALIDATION_FPS: u32 = 24;
+
+/// Frames of decided tracks and how many show the reference's mouth class.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameCounts {
+    /// Frames scored.
+    pub frames: usize,
+    /// Frames whose mouth class is the reference's.
+    pub correct_class: usize,
+}
+
+impl FrameCounts {
+    fn add(&mut self, other: FrameCounts) {
+        self.frames += other.frames;
+        self.correct_class += other.correct_class;
+    }
+
+    /// The share of frames with the reference's mouth class (0 with none).
+    pub fn mouth_class(&self) -> f64 {
+        self.correct_class as f64 / self.frames.max(1) as f64
+    }
+}
+
+/// Scores the tracks the engine would show for the sequences of an evaluation batch (`logits`:
+/// `[T·B, 12]` row-major values): each scored step decided by `decision`, then the engine's
+/// filter at [`VALIDATION_FPS`], each frame against the label of the step it shows (the labels
+/// are the 24 fps reference upsampled, so that is the reference's frame). The filter decides a
+/// step three steps later, so the last few frames of each sequence go unscored.
+fn decided_frames(logits: &[f32], batch: &Batch, decision: Decision) -> FrameCounts {
+    let mut counts = FrameCounts::default();
+    let mut probs = [0.0f32; NUM_VISEMES];
+    for col in 0..batch.size {
+        let mut filter = VisemeFilter::new(Fps::from(VALIDATION_FPS), STEPS_PER_SECOND);
+        let mut labels = Vec::with_capacity(batch.steps);
+        for i in 0..batch.steps {
+            let row = i * batch.size + col;
+            let Ok(label) = usize::try_from(batch.targets[row]) else {
+                continue;
+            };
+            softmax(
+                &logits[row * NUM_VISEMES..(row + 1) * NUM_VISEMES],
+                &mut probs,
+            );
+            let step = labels.len() as u64;
+            labels.push(label);
+            if let Some(frame) = filter.push(step, decision.decide(&probs)) {
+                let reference = Viseme::from_index(labels[frame.step as usize]);
+                counts.frames += 1;
+                counts.correct_class += usize::from(
+                    reference.map(Viseme::mouth_class) == Some(frame.viseme.mouth_class()),
+                );
+            }
+        }
+    }
+    counts
 }
 
 /// Runs `net` without dropout over `segs` in deterministic batches, handing each batch and its
@@ -381,4 +472,75 @@ pub fn for_each_eval_batch(
         visit(&batch, &logits)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An evaluation batch of two sequences with shift 2: `labels[c]` are column c's scored
+    /// steps (the rest padding), `favoured[c]` the viseme its logits favour at every step, by
+    /// `margin` over D (`margin` < 0: D is favoured by that much).
+    fn batch_and_logits(
+        labels: [&[Viseme]; 2],
+        favoured: [Viseme; 2],
+        margin: f32,
+    ) -> (Batch, Vec<f32>) {
+        let (shift, size) = (2, 2);
+        let steps = labels.iter().map(|l| l.len()).max().unwrap() + shift;
+        let mut targets = vec![-1i16; steps * size];
+        let mut logits = vec![0.0f32; steps * size * NUM_VISEMES];
+        for col in 0..size {
+            for (s, v) in labels[col].iter().enumerate() {
+                targets[(s + shift) * size + col] = v.index() as i16;
+            }
+            for i in 0..steps {
+                let row = &mut logits[(i * size + col) * NUM_VISEMES..][..NUM_VISEMES];
+                row[Viseme::D.index()] = 5.0;
+                row[favoured[col].index()] = 5.0 + margin;
+            }
+        }
+        let zeros = |shape: (usize, usize)| {
+            Tensor::zeros(shape, candle_core::DType::F32, &Device::Cpu).unwrap()
+        };
+        let batch = Batch {
+            inputs: Tensor::zeros((steps, size, 1), candle_core::DType::F32, &Device::Cpu).unwrap(),
+            loss_weights: zeros((steps * size, NUM_VISEMES)),
+            scored: targets.iter().filter(|&&t| t >= 0).count(),
+            targets,
+            steps,
+            size,
+            lengths: labels.iter().map(|l| l.len() + shift).collect(),
+            aux_weights: None,
+        };
+        (batch, logits)
+    }
+
+    #[test]
+    fn decided_frames_are_the_engines_frames_of_each_sequence_against_its_labels() {
+        // 38 and 20 scored steps: the filter decides the frames whose step is at most 34 and
+        // 16, frames 0–7 and 0–3 at 24 fps (frame k shows step ⌊100·(k + ½)/24⌋).
+        let (right, wrong) = (vec![Viseme::Ah; 38], vec![Viseme::M; 20]);
+        let (batch, logits) = batch_and_logits([&right, &wrong], [Viseme::Ah, Viseme::Ee], 2.0);
+        let counts = decided_frames(&logits, &batch, Decision::new(0.0));
+        assert_eq!(
+            counts,
+            FrameCounts {
+                frames: 12,
+                correct_class: 8
+            }
+        );
+        assert!((counts.mouth_class() - 8.0 / 12.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn decided_frames_use_the_closed_lips_bias() {
+        // M a little less likely than D everywhere, and the reference is M.
+        let closed = vec![Viseme::M; 38];
+        let (batch, logits) = batch_and_logits([&closed, &closed], [Viseme::M, Viseme::M], -0.5);
+        let plain = decided_frames(&logits, &batch, Decision::new(0.0));
+        let biased = decided_frames(&logits, &batch, Decision::new(1.0));
+        assert_eq!((plain.correct_class, biased.correct_class), (0, 16));
+        assert_eq!(biased.frames, 16);
+    }
 }

@@ -254,6 +254,10 @@ fn a_weight_average_is_what_validation_judges_and_export_keeps() {
         assert_eq!(best.weights, judged);
     }
     assert!(state.history.iter().all(|r| r.val_accuracy > 0.0));
+    assert!(state
+        .history
+        .iter()
+        .all(|r| r.val_mouth_class.is_some_and(|m| m > 0.0 && m <= 1.0)));
     // Without the field, nothing is averaged.
     assert!(run(&tiny_recipe(), 5, 1).average.is_none());
 }

@@ -129,7 +129,7 @@ impl Observer for ProgressObserver {
         self.last_val = Some(r.val_accuracy);
         self.line(&format!(
             "epoch {:>3}/{}: loss {:.4}  train acc {:5.1}%  val loss {:.4}  val acc {:5.1}%{}  \
-             ({:.1} s train + {:.1} s val)",
+             {}({:.1} s train + {:.1} s val)",
             r.epoch,
             self.max_epochs,
             r.train_loss,
@@ -137,6 +137,10 @@ impl Observer for ProgressObserver {
             r.val_loss,
             100.0 * r.val_accuracy,
             if r.improved { " *best*" } else { "" },
+            r.val_mouth_class.map_or(String::new(), |m| format!(
+                "val mouth class {:5.1}% at 24 fps  ",
+                100.0 * m
+            )),
             r.train_seconds,
             r.val_seconds,
         ));

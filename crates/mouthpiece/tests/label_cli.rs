@@ -105,6 +105,12 @@ fn labels_are_phones_near_the_forced_alignment_and_train_reads_them() {
         "{}",
         printed(&train)
     );
+    // Mouth classes are a lip-sync model's figure.
+    assert!(
+        !printed(&train).contains("mouth class"),
+        "{}",
+        printed(&train)
+    );
 }
 
 #[test]

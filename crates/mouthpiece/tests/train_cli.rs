@@ -44,6 +44,11 @@ fn trains_a_usable_model_and_refuses_to_overwrite_it() {
     let out = train(&model, &["--epochs", "2"]);
     assert!(out.status.success(), "{}", printed(&out));
     assert!(printed(&out).contains("best epoch"), "{}", printed(&out));
+    assert!(
+        printed(&out).contains("% (the decided 24 fps tracks)"),
+        "{}",
+        printed(&out)
+    );
     let loaded = Model::from_bytes(&std::fs::read(&model).unwrap()).unwrap();
     assert_eq!(loaded.metadata().hidden, 200);
     assert_eq!(loaded.metadata().shift, 6);

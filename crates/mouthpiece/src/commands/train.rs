@@ -207,10 +207,11 @@ fn print_summary(report: &TrainReport, args: &TrainArgs) {
         StopReason::EarlyStopping => "early stopping",
     };
     println!(
-        "best epoch {} of {} ({stop}): validation accuracy {:.2}% (100 Hz steps, network forward pass)",
+        "best epoch {} of {} ({stop}): validation accuracy {:.2}% (100 Hz steps, network forward pass){}",
         report.best_epoch,
         report.history.len(),
-        100.0 * report.best_val_accuracy
+        100.0 * report.best_val_accuracy,
+        decided_mouth_class(report)
     );
     println!(
         "time: loading {:.1} s, training {} in this process; per epoch {:.1} s of training \
@@ -233,4 +234,19 @@ fn parse_targets(name: &str) -> Result<ModelOutputs, String> {
         "phones" => Ok(ModelOutputs::Phones),
         _ => Err(format!("unknown targets {name:?} (visemes or phones)")),
     }
+}
+
+/// The best epoch's mouth class on the decided 24 fps validation tracks (lip-sync models).
+fn decided_mouth_class(report: &TrainReport) -> String {
+    report
+        .history
+        .iter()
+        .find(|r| r.epoch == report.best_epoch)
+        .and_then(|r| r.val_mouth_class)
+        .map_or(String::new(), |m| {
+            format!(
+                "; mouth class {:.2}% (the decided 24 fps tracks)",
+                100.0 * m
+            )
+        })
 }
