@@ -72,6 +72,15 @@ pub struct TrainJob {
     /// Features with past-only deltas (no feature lookahead; see `FeatureConfig`); ignored with
     /// `init`, whose features are kept.
     pub past_only_deltas: bool,
+    /// Also write every epoch's model (the weights validation judged), beside `output` at
+    /// [`epoch_model_path`], to evaluate or average epochs other than the best.
+    pub keep_epochs: bool,
+}
+
+/// Where `keep_epochs` writes epoch `epoch`'s model for the run writing `output`:
+/// `NAME.epochN.safetensors`.
+pub fn epoch_model_path(output: &Path, epoch: usize) -> PathBuf {
+    output.with_extension(format!("epoch{epoch}.safetensors"))
 }
 
 /// What a run did.
@@ -157,7 +166,12 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         max_epochs: job.epochs.unwrap_or(recipe.max_epochs),
     };
     let started = Instant::now();
-    let mut save = |s: &TrainState| checkpoint::save(&job.output, s, &identity);
+    let mut save = |s: &TrainState| {
+        if job.keep_epochs {
+            write_epoch_model(job, s, &recipe, &features)?;
+        }
+        checkpoint::save(&job.output, s, &identity)
+    };
     let stop = train(
         &mut state,
         &data.train,
@@ -232,6 +246,41 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         loading_seconds,
         model,
     })
+}
+
+/// Writes the judged network after `state`'s last epoch as a model (with the recipe's
+/// closed-lips bias, without prior matching): its provenance is the recipe, the seed, the epoch
+/// and its validation figures.
+fn write_epoch_model(
+    job: &TrainJob,
+    state: &TrainState,
+    recipe: &Recipe,
+    features: &FeatureConfig,
+) -> Result<()> {
+    let record = state.history.last().expect("an epoch has been booked");
+    let mut provenance = serde_json::Map::new();
+    provenance.insert("recipe".into(), serde_json::to_value(recipe)?);
+    provenance.insert("seed".into(), job.seed.into());
+    provenance.insert("epoch".into(), serde_json::to_value(record)?);
+    let weights = state.judged_network()?.to_weights()?;
+    let mut model = export_model(
+        &weights,
+        &state.norm,
+        features,
+        job.outputs,
+        recipe.shift,
+        provenance,
+    )
+    .map_err(TrainError::Export)?;
+    if job.outputs == ModelOutputs::Visemes {
+        model
+            .set_closed_lips_bias(recipe.closed_lips_bias)
+            .map_err(TrainError::Export)?;
+    }
+    write_atomically(
+        &epoch_model_path(&job.output, record.epoch),
+        &model.to_bytes(),
+    )
 }
 
 /// A line on what prior matching did to closed lips (M) and overall, on the validation steps.

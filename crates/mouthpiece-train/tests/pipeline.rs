@@ -85,6 +85,7 @@ fn job(corpus: &Path, output: PathBuf, epochs: usize) -> TrainJob {
         outputs: ModelOutputs::Visemes,
         cache: None,
         past_only_deltas: false,
+        keep_epochs: false,
     }
 }
 

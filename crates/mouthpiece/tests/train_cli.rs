@@ -119,3 +119,42 @@ fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
     assert!(sync.status.success(), "{}", printed(&sync));
     assert!(String::from_utf8_lossy(&sync.stdout).lines().count() > 2);
 }
+
+#[test]
+fn keep_epochs_writes_every_epochs_model_and_the_best_is_the_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    let out = train(&model, &["--epochs", "2", "--keep-epochs"]);
+    assert!(out.status.success(), "{}", printed(&out));
+    let best = printed(&out)
+        .split("best epoch ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next()?.parse::<usize>().ok())
+        .expect("the summary names the best epoch");
+    let clip = corpus().join("austen-0880.flac");
+    let cues = |m: &Path| {
+        let sync = mouthpiece(&["sync", arg(&clip), "--model", arg(m)]);
+        assert!(sync.status.success(), "{}", printed(&sync));
+        sync.stdout
+    };
+    for epoch in 1..=2 {
+        let path = dir.path().join(format!("m.epoch{epoch}.safetensors"));
+        let loaded = Model::from_bytes(&std::fs::read(&path).unwrap()).unwrap();
+        assert_eq!(loaded.metadata().provenance["epoch"]["epoch"], epoch);
+        if epoch == best {
+            assert_eq!(cues(&path), cues(&model), "epoch {epoch} is the best");
+        }
+    }
+    // An earlier run's epoch models are not overwritten unasked.
+    std::fs::remove_file(&model).unwrap();
+    let again = train(&model, &["--epochs", "1", "--keep-epochs", "--resume"]);
+    assert!(again.status.success(), "{}", printed(&again));
+    std::fs::remove_file(&model).unwrap();
+    let refused = train(&model, &["--epochs", "1", "--keep-epochs"]);
+    assert!(!refused.status.success());
+    assert!(
+        printed(&refused).contains("m.epoch1.safetensors exists: pass --force"),
+        "{}",
+        printed(&refused)
+    );
+}

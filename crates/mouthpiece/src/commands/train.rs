@@ -10,7 +10,7 @@ use mouthpiece_core::ModelOutputs;
 use mouthpiece_perturb::AugmentSpec;
 use mouthpiece_train::checkpoint;
 use mouthpiece_train::recipe::{Recipe, RECIPE_NAMES};
-use mouthpiece_train::{configure_process, StopReason, TrainJob, TrainReport};
+use mouthpiece_train::{configure_process, epoch_model_path, StopReason, TrainJob, TrainReport};
 
 use crate::train_progress::{format_duration, ProgressObserver};
 
@@ -99,7 +99,11 @@ pub struct TrainArgs {
     /// Feature cache folder (entries are keyed by the audio's content and the feature code).
     #[arg(long, value_name = "DIR")]
     cache: Option<PathBuf>,
-    /// Overwrite -o and discard an earlier run's checkpoint.
+    /// Also write every epoch's model beside -o (NAME.epochN.safetensors), to evaluate or
+    /// average epochs other than the best one, which -o gets.
+    #[arg(long)]
+    keep_epochs: bool,
+    /// Overwrite -o (and epoch models of --keep-epochs) and discard an earlier run's checkpoint.
     #[arg(long)]
     force: bool,
     /// No progress bar or per-epoch lines (the summary is still printed).
@@ -134,6 +138,7 @@ pub fn run(args: TrainArgs) -> Result<ExitCode> {
         outputs: args.targets,
         cache: args.cache.clone(),
         past_only_deltas: args.past_only_deltas,
+        keep_epochs: args.keep_epochs,
     };
     let mut progress = ProgressObserver::new(args.quiet);
     let report = mouthpiece_train::run(&job, &mut progress);
@@ -177,6 +182,13 @@ fn check_output(args: &TrainArgs) -> Result<()> {
         bail!(
             "{} exists: pass --force to overwrite it",
             args.output.display()
+        );
+    }
+    let first_epoch = epoch_model_path(&args.output, 1);
+    if args.keep_epochs && first_epoch.exists() && !args.force {
+        bail!(
+            "{} exists: pass --force to overwrite an earlier run's epoch models",
+            first_epoch.display()
         );
     }
     if checkpoint::exists(&args.output) {
