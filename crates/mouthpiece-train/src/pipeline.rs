@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use mouthpiece_core::animator::AnimatorStyle;
 use mouthpiece_core::features::FeatureConfig;
+use mouthpiece_core::model::LstmWeights;
 use mouthpiece_core::{Model, ModelOutputs};
 use mouthpiece_io::corpus::{scan_corpora, Corpus, CorpusItem, CorpusOptions};
 use sha2::{Digest, Sha256};
@@ -220,20 +221,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
             .collect();
         provenance.insert("prior_offsets".into(), rounded.into());
     }
-    let mut model = export_model(
-        &weights,
-        &state.norm,
-        &features,
-        job.outputs,
-        recipe.shift,
-        provenance,
-    )
-    .map_err(TrainError::Export)?;
-    if job.outputs == ModelOutputs::Visemes {
-        model
-            .set_closed_lips_bias(recipe.closed_lips_bias)
-            .map_err(TrainError::Export)?;
-    }
+    let model = finished_model(&weights, &state.norm, &features, job, &recipe, provenance)?;
     write_atomically(&job.output, &model.to_bytes())?;
     Ok(TrainReport {
         best_epoch: best.epoch,
@@ -246,6 +234,32 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         loading_seconds,
         model,
     })
+}
+
+/// The model file of `weights`: a lip-sync model carries the recipe's closed-lips bias.
+fn finished_model(
+    weights: &LstmWeights,
+    norm: &NormStats,
+    features: &FeatureConfig,
+    job: &TrainJob,
+    recipe: &Recipe,
+    provenance: serde_json::Map<String, serde_json::Value>,
+) -> Result<Model> {
+    let mut model = export_model(
+        weights,
+        norm,
+        features,
+        job.outputs,
+        recipe.shift,
+        provenance,
+    )
+    .map_err(TrainError::Export)?;
+    if job.outputs == ModelOutputs::Visemes {
+        model
+            .set_closed_lips_bias(recipe.closed_lips_bias)
+            .map_err(TrainError::Export)?;
+    }
+    Ok(model)
 }
 
 /// Writes the judged network after `state`'s last epoch as a model (with the recipe's
@@ -263,20 +277,7 @@ fn write_epoch_model(
     provenance.insert("seed".into(), job.seed.into());
     provenance.insert("epoch".into(), serde_json::to_value(record)?);
     let weights = state.judged_network()?.to_weights()?;
-    let mut model = export_model(
-        &weights,
-        &state.norm,
-        features,
-        job.outputs,
-        recipe.shift,
-        provenance,
-    )
-    .map_err(TrainError::Export)?;
-    if job.outputs == ModelOutputs::Visemes {
-        model
-            .set_closed_lips_bias(recipe.closed_lips_bias)
-            .map_err(TrainError::Export)?;
-    }
+    let model = finished_model(&weights, &state.norm, features, job, recipe, provenance)?;
     write_atomically(
         &epoch_model_path(&job.output, record.epoch),
         &model.to_bytes(),
