@@ -157,4 +157,9 @@ fn keep_epochs_writes_every_epochs_model_and_the_best_is_the_output() {
         "{}",
         printed(&refused)
     );
+    // Starting over removes them all: a shorter run leaves none of the longer one's.
+    let shorter = train(&model, &["--epochs", "1", "--keep-epochs", "--force"]);
+    assert!(shorter.status.success(), "{}", printed(&shorter));
+    assert!(dir.path().join("m.epoch1.safetensors").exists());
+    assert!(!dir.path().join("m.epoch2.safetensors").exists());
 }

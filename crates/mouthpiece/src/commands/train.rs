@@ -103,7 +103,8 @@ pub struct TrainArgs {
     /// average epochs other than the best one, which -o gets.
     #[arg(long)]
     keep_epochs: bool,
-    /// Overwrite -o (and epoch models of --keep-epochs) and discard an earlier run's checkpoint.
+    /// Overwrite -o and discard an earlier run's checkpoint (with --keep-epochs, its epoch
+    /// models too).
     #[arg(long)]
     force: bool,
     /// No progress bar or per-epoch lines (the summary is still printed).
@@ -184,12 +185,8 @@ fn check_output(args: &TrainArgs) -> Result<()> {
             args.output.display()
         );
     }
-    let first_epoch = epoch_model_path(&args.output, 1);
-    if args.keep_epochs && first_epoch.exists() && !args.force {
-        bail!(
-            "{} exists: pass --force to overwrite an earlier run's epoch models",
-            first_epoch.display()
-        );
+    if args.keep_epochs {
+        discard_epoch_models(args)?;
     }
     if checkpoint::exists(&args.output) {
         if !args.force {
@@ -202,6 +199,27 @@ fn check_output(args: &TrainArgs) -> Result<()> {
         checkpoint::remove(&args.output)?;
     }
     Ok(())
+}
+
+/// Refuses to start over on an earlier run's epoch models, or with --force removes them (from
+/// epoch 1 on, as far as they go), so that no epoch model beside -o is of another run.
+fn discard_epoch_models(args: &TrainArgs) -> Result<()> {
+    let first = epoch_model_path(&args.output, 1);
+    if first.exists() && !args.force {
+        bail!(
+            "{} exists: pass --force to overwrite an earlier run's epoch models",
+            first.display()
+        );
+    }
+    let mut epoch = 1;
+    loop {
+        let path = epoch_model_path(&args.output, epoch);
+        match std::fs::remove_file(&path) {
+            Ok(()) => epoch += 1,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => bail!("cannot remove {}: {e}", path.display()),
+        }
+    }
 }
 
 fn print_summary(report: &TrainReport, args: &TrainArgs) {
