@@ -52,14 +52,21 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 
 #[test]
 fn engine_push_does_not_allocate() {
-    let model = Model::seeded(200, 6, 1);
-    for rate in [16_000, 44_100, 48_000] {
+    let single = Model::seeded(200, 6, 1);
+    let stacked = Model::seeded_layers(96, 6, 2, 1);
+    let runs = [
+        (&single, 16_000),
+        (&single, 44_100),
+        (&single, 48_000),
+        (&stacked, 16_000),
+    ];
+    for (model, rate) in runs {
         let x = synth::speech_like(rate, 3.0, 5);
         let config = EngineConfig {
             fps: Fps::from(24),
             input_rate: rate,
         };
-        let mut engine = LipSync::new(&model, config).unwrap();
+        let mut engine = LipSync::new(model, config).unwrap();
         let mut events = 0;
         // Warm-up: the first second.
         engine.push(&x[..rate as usize], |_| events += 1);

@@ -21,7 +21,9 @@ use crate::adam::Adam;
 use crate::average::WeightAverage;
 use crate::dataset::NormStats;
 use crate::error::{Result, TrainError};
-use crate::network::{parameter_names, Network, PARAMETER_NAMES, REVERSE_PARAMETER_NAMES};
+use crate::network::{
+    parameter_names, Network, PARAMETER_NAMES, REVERSE_PARAMETER_NAMES, UPPER_PARAMETER_NAMES,
+};
 use crate::recipe::Recipe;
 use crate::trainer::{Best, EpochRecord, TrainState};
 
@@ -185,7 +187,7 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
     let (lr, beta1, beta2, epsilon) = json.adam;
     let mut adam = Adam::new(lr, &[]);
     (adam.beta1, adam.beta2, adam.epsilon, adam.step) = (beta1, beta2, epsilon, json.adam_step);
-    let names = parameter_names(run.recipe.bidirectional);
+    let names = parameter_names(run.recipe.bidirectional, run.recipe.layers);
     for name in &names {
         adam.m.push(flat(&format!("adam.m.{name}"))?);
         adam.v.push(flat(&format!("adam.v.{name}"))?);
@@ -240,7 +242,8 @@ fn check_identity(saved: &RunIdentity, now: &RunIdentity, path: &Path) -> Result
     )))
 }
 
-/// Engine-layout weights from the `prefix.*` tensors (five, or eight for a bidirectional run).
+/// Engine-layout weights from the `prefix.*` tensors (five, and three more for a bidirectional
+/// run or for each stacked layer above the first).
 fn weights_from(
     flat: &dyn Fn(&str) -> Result<Vec<f32>>,
     prefix: &str,
@@ -250,15 +253,22 @@ fn weights_from(
     let weight_ih = get(PARAMETER_NAMES[0])?;
     let hidden = run.recipe.hidden;
     let output_bias = get(PARAMETER_NAMES[4])?;
-    let reverse = match run.recipe.bidirectional {
-        true => Some(DirectionWeights {
-            weight_ih: get(REVERSE_PARAMETER_NAMES[0])?,
-            weight_hh: get(REVERSE_PARAMETER_NAMES[1])?,
-            bias_ih: get(REVERSE_PARAMETER_NAMES[2])?,
+    let direction = |[ih, hh, bias]: [&str; 3]| -> Result<DirectionWeights> {
+        Ok(DirectionWeights {
+            weight_ih: get(ih)?,
+            weight_hh: get(hh)?,
+            bias_ih: get(bias)?,
             bias_hh: vec![0.0; 4 * hidden],
-        }),
+        })
+    };
+    let reverse = match run.recipe.bidirectional {
+        true => Some(direction(REVERSE_PARAMETER_NAMES)?),
         false => None,
     };
+    let upper_layers = UPPER_PARAMETER_NAMES[..run.recipe.layers - 1]
+        .iter()
+        .map(|&names| direction(names))
+        .collect::<Result<_>>()?;
     Ok(LstmWeights {
         input: weight_ih.len() / (4 * hidden),
         hidden,
@@ -270,5 +280,6 @@ fn weights_from(
         output_weight: get(PARAMETER_NAMES[3])?,
         output_bias,
         reverse,
+        upper_layers,
     })
 }

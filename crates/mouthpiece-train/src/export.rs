@@ -195,6 +195,7 @@ pub fn export_model(
     let mut metadata = ModelMetadata::with_outputs(outputs, weights.hidden, shift);
     metadata.features = features.clone();
     metadata.bidirectional = weights.reverse.is_some();
+    metadata.layers = weights.layers();
     metadata.provenance = provenance;
     Model::new(
         metadata,

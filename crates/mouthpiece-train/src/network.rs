@@ -1,6 +1,8 @@
 //! The network being trained: the paper's single-layer unidirectional LSTM, dropout on its
 //! outputs, and a linear layer to the 12 viseme logits, in candle. An offline model adds a
-//! second LSTM that reads each sequence backwards; the linear layer reads both.
+//! second LSTM that reads each sequence backwards; the linear layer reads both. A live model
+//! may stack more unidirectional layers, each reading the hidden states of the one below (no
+//! dropout between them: the recipe's dropout is on the top layer's outputs, as the paper's).
 //!
 //! Parameters are kept in the engine's (PyTorch) layout, so export is a copy: gates i, f, g, o;
 //! `weight_ih` `[4H, F]`, `weight_hh` `[4H, H]`. The two PyTorch biases are one parameter here
@@ -14,7 +16,7 @@
 //! makes candle's backward pass O(T²), as it pads each step's gradient to the full tensor.)
 
 use candle_core::{DType, Device, Result, Tensor, Var, D};
-use mouthpiece_core::model::{DirectionWeights, LstmWeights};
+use mouthpiece_core::model::{DirectionWeights, LstmWeights, MAX_LAYERS};
 
 use crate::recurrence::Recurrence;
 use crate::rng::Rng;
@@ -35,6 +37,9 @@ pub struct Network {
     output_bias: Var,
     /// The backward direction's `weight_ih`, `weight_hh` and bias, for an offline model.
     reverse: Option<[Var; 3]>,
+    /// The layers stacked above the first, bottom to top: `weight_ih` `[4H, H]`, `weight_hh`,
+    /// bias.
+    upper: Vec<[Var; 3]>,
 }
 
 /// Names of a unidirectional network's parameters in [`Network::parameters`] order, as stored
@@ -54,18 +59,33 @@ pub const REVERSE_PARAMETER_NAMES: [&str; 3] = [
     "lstm_reverse.bias",
 ];
 
+/// Names of the parameters of stacked layers 1, 2, …, which follow [`PARAMETER_NAMES`] (one
+/// row per layer above the first, up to the engine's `MAX_LAYERS`).
+pub const UPPER_PARAMETER_NAMES: [[&str; 3]; MAX_LAYERS - 1] = [
+    ["lstm_l1.weight_ih", "lstm_l1.weight_hh", "lstm_l1.bias"],
+    ["lstm_l2.weight_ih", "lstm_l2.weight_hh", "lstm_l2.bias"],
+    ["lstm_l3.weight_ih", "lstm_l3.weight_hh", "lstm_l3.bias"],
+];
+
 impl Network {
     /// Fresh weights: PyTorch's default initialisation (uniform ±1/√H for the LSTM and
     /// ±1/√fan-in for the output layer), drawn from `rng`; the backward direction's, for a
-    /// `bidirectional` network, are drawn after the others, so a unidirectional network of the
-    /// same seed is unchanged.
+    /// `bidirectional` network, and those of the layers above the first (`layers` > 1,
+    /// unidirectional only) are drawn after the others, so a single-layer unidirectional network
+    /// of the same seed is unchanged.
     pub fn init(
         input: usize,
         hidden: usize,
         classes: usize,
         bidirectional: bool,
+        layers: usize,
         rng: &mut Rng,
     ) -> Result<Self> {
+        if layers == 0 || layers > MAX_LAYERS || (bidirectional && layers > 1) {
+            candle_core::bail!(
+                "{layers} layers: 1 to {MAX_LAYERS}, and 1 for a bidirectional network"
+            );
+        }
         let directions = 1 + usize::from(bidirectional);
         let mut draw = |n: usize, fan_in: usize| -> Vec<f32> {
             let bound = 1.0 / (fan_in as f32).sqrt();
@@ -83,6 +103,7 @@ impl Network {
             output_weight: draw(classes * directions * h, directions * h),
             output_bias: draw(classes, directions * h),
             reverse: None,
+            upper_layers: Vec::new(),
         };
         if bidirectional {
             weights.reverse = Some(DirectionWeights {
@@ -92,6 +113,14 @@ impl Network {
                 bias_hh: vec![0.0; 4 * h],
             });
         }
+        weights.upper_layers = (1..layers)
+            .map(|_| DirectionWeights {
+                weight_ih: draw(4 * h * h, h),
+                weight_hh: draw(4 * h * h, h),
+                bias_ih: draw(4 * h, h),
+                bias_hh: vec![0.0; 4 * h],
+            })
+            .collect();
         Self::from_weights(&weights)
     }
 
@@ -110,14 +139,17 @@ impl Network {
         let dev = Device::Cpu;
         let summed =
             |a: &[f32], b: &[f32]| -> Vec<f32> { a.iter().zip(b).map(|(a, b)| a + b).collect() };
-        let reverse = match &w.reverse {
-            Some(r) => Some([
-                Var::from_slice(&r.weight_ih, (4 * h, f), &dev)?,
-                Var::from_slice(&r.weight_hh, (4 * h, h), &dev)?,
-                Var::from_slice(&summed(&r.bias_ih, &r.bias_hh), 4 * h, &dev)?,
-            ]),
-            None => None,
+        let vars = |d: &DirectionWeights, input: usize| -> Result<[Var; 3]> {
+            Ok([
+                Var::from_slice(&d.weight_ih, (4 * h, input), &dev)?,
+                Var::from_slice(&d.weight_hh, (4 * h, h), &dev)?,
+                Var::from_slice(&summed(&d.bias_ih, &d.bias_hh), 4 * h, &dev)?,
+            ])
         };
+        let reverse = w.reverse.as_ref().map(|r| vars(r, f)).transpose()?;
+        let upper = (w.upper_layers.iter())
+            .map(|l| vars(l, h))
+            .collect::<Result<_>>()?;
         Ok(Network {
             input: f,
             hidden: h,
@@ -129,6 +161,7 @@ impl Network {
             output_weight: Var::from_slice(&w.output_weight, (c, w.directions() * h), &dev)?,
             output_bias: Var::from_slice(&w.output_bias, c, &dev)?,
             reverse,
+            upper,
         })
     }
 
@@ -156,14 +189,15 @@ impl Network {
     /// order; for the weight average).
     pub fn with_values(&self, values: &[Vec<f32>]) -> Result<Self> {
         let var = |v: &Var, value: &Vec<f32>| Var::from_slice(value, v.shape(), &Device::Cpu);
-        let reverse = match &self.reverse {
-            Some([ih, hh, b]) => Some([
-                var(ih, &values[5])?,
-                var(hh, &values[6])?,
-                var(b, &values[7])?,
-            ]),
-            None => None,
+        // After the five of a single layer: the backward direction's three, or each stacked
+        // layer's.
+        let mut rest = values[5..].chunks_exact(3);
+        let mut layer = |[ih, hh, b]: &[Var; 3]| -> Result<[Var; 3]> {
+            let v = rest.next().expect("a value for every parameter");
+            Ok([var(ih, &v[0])?, var(hh, &v[1])?, var(b, &v[2])?])
         };
+        let reverse = self.reverse.as_ref().map(&mut layer).transpose()?;
+        let upper = self.upper.iter().map(layer).collect::<Result<_>>()?;
         Ok(Network {
             weight_ih: var(&self.weight_ih, &values[0])?,
             weight_hh: var(&self.weight_hh, &values[1])?,
@@ -171,6 +205,7 @@ impl Network {
             output_weight: var(&self.output_weight, &values[3])?,
             output_bias: var(&self.output_bias, &values[4])?,
             reverse,
+            upper,
             ..*self
         })
     }
@@ -179,15 +214,16 @@ impl Network {
     pub fn to_weights(&self) -> Result<LstmWeights> {
         let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();
         let zeros = vec![0.0; 4 * self.hidden];
-        let reverse = match &self.reverse {
-            Some([ih, hh, b]) => Some(DirectionWeights {
+        let direction = |[ih, hh, b]: &[Var; 3]| -> Result<DirectionWeights> {
+            Ok(DirectionWeights {
                 weight_ih: flat(ih)?,
                 weight_hh: flat(hh)?,
                 bias_ih: flat(b)?,
                 bias_hh: zeros.clone(),
-            }),
-            None => None,
+            })
         };
+        let reverse = self.reverse.as_ref().map(direction).transpose()?;
+        let upper_layers = self.upper.iter().map(direction).collect::<Result<_>>()?;
         Ok(LstmWeights {
             input: self.input,
             hidden: self.hidden,
@@ -200,6 +236,7 @@ impl Network {
                 .to_vec(),
             output_bias: flat(&self.output_bias)?[..self.classes].to_vec(),
             reverse,
+            upper_layers,
         })
     }
 
@@ -240,6 +277,11 @@ impl Network {
         self.reverse.is_some()
     }
 
+    /// Stacked layers (1: the paper's).
+    pub fn layers(&self) -> usize {
+        1 + self.upper.len()
+    }
+
     /// Width of the layer the output reads (and dropout masks): H per direction.
     pub fn output_width(&self) -> usize {
         self.hidden * (1 + usize::from(self.is_bidirectional()))
@@ -255,12 +297,13 @@ impl Network {
             &self.output_bias,
         ];
         params.extend(self.reverse.iter().flatten());
+        params.extend(self.upper.iter().flatten());
         params
     }
 
     /// The parameters' names, as stored in checkpoints.
     pub fn parameter_names(&self) -> Vec<&'static str> {
-        parameter_names(self.is_bidirectional())
+        parameter_names(self.is_bidirectional(), self.layers())
     }
 
     /// Logits `[T·B, C]` (row t·B + b is step t of sequence b) for time-major inputs
@@ -306,6 +349,9 @@ impl Network {
             )?;
             hidden = Tensor::cat(&[hidden, reversed.index_select(&order, 0)?], 1)?;
         }
+        for layer in &self.upper {
+            hidden = self.direction(&with_ones(&hidden)?, batch, layer.each_ref(), track)?;
+        }
         let all = self.output(&hidden, dropout, track)?;
         let aux = match self.aux_classes {
             0 => None,
@@ -314,7 +360,8 @@ impl Network {
         Ok((all.narrow(1, 0, self.classes)?, aux))
     }
 
-    /// One direction's hidden states `[T·B, H]` for input rows `[T·B, F + 1]`.
+    /// One direction's (or stacked layer's) hidden states `[T·B, H]` for input rows
+    /// `[T·B, F + 1]` whose last column is 1.
     fn direction(
         &self,
         rows: &Tensor,
@@ -337,36 +384,47 @@ impl Network {
         dropout: Option<&Tensor>,
         track: bool,
     ) -> Result<Tensor> {
-        let (steps, batch, _) = self.check_input(x)?;
+        let (steps, _, _) = self.check_input(x)?;
         if self.is_bidirectional() {
             candle_core::bail!("the op-by-op reference is unidirectional");
         }
+        let first = [&self.weight_ih, &self.bias, &self.weight_hh];
+        let inputs = (0..steps).map(|t| x.get(t)).collect::<Result<Vec<_>>>()?;
+        let mut outputs = self.reference_layer(&inputs, first, track)?;
+        for [ih, hh, bias] in &self.upper {
+            let inputs = outputs.iter().map(with_ones).collect::<Result<Vec<_>>>()?;
+            outputs = self.reference_layer(&inputs, [ih, bias, hh], track)?;
+        }
+        self.output(&Tensor::cat(&outputs, 0)?, dropout, track)?
+            .narrow(1, 0, self.classes)
+    }
+
+    /// One layer op by op: the hidden state `[B, H]` after each step's input `[B, I + 1]`.
+    fn reference_layer(
+        &self,
+        inputs: &[Tensor],
+        [ih, bias, hh]: [&Var; 3],
+        track: bool,
+    ) -> Result<Vec<Tensor>> {
         let param = |v: &Var| param(v, track);
-        // [F + 1 + H, 4H]: rows for the input, the constant 1, and the hidden state.
-        let gates_weight = Tensor::cat(
-            &[
-                param(&self.weight_ih),
-                param(&self.bias).unsqueeze(1)?,
-                param(&self.weight_hh),
-            ],
-            1,
-        )?
-        .t()?
-        .contiguous()?;
+        // [I + 1 + H, 4H]: rows for the input, the constant 1, and the hidden state.
+        let gates_weight = Tensor::cat(&[param(ih), param(bias).unsqueeze(1)?, param(hh)], 1)?
+            .t()?
+            .contiguous()?;
         let h = self.hidden;
-        let mut hidden = Tensor::zeros((batch, h), DType::F32, x.device())?;
+        let batch = inputs.first().map_or(Ok(0), |x| x.dim(0))?;
+        let mut hidden = Tensor::zeros((batch, h), DType::F32, &Device::Cpu)?;
         let mut cell = hidden.clone();
-        let mut outputs = Vec::with_capacity(steps);
-        for t in 0..steps {
-            let gates = Tensor::cat(&[&x.get(t)?, &hidden], 1)?.matmul(&gates_weight)?;
+        let mut outputs = Vec::with_capacity(inputs.len());
+        for x in inputs {
+            let gates = Tensor::cat(&[x, &hidden], 1)?.matmul(&gates_weight)?;
             let sig = candle_nn::ops::sigmoid(&gates)?;
             let candidate = gates.narrow(1, 2 * h, h)?.tanh()?;
             cell = ((sig.narrow(1, h, h)? * cell)? + (sig.narrow(1, 0, h)? * candidate)?)?;
             hidden = (sig.narrow(1, 3 * h, h)? * cell.tanh()?)?;
             outputs.push(hidden.clone());
         }
-        self.output(&Tensor::cat(&outputs, 0)?, dropout, track)?
-            .narrow(1, 0, self.classes)
+        Ok(outputs)
     }
 
     fn check_input(&self, x: &Tensor) -> Result<(usize, usize, usize)> {
@@ -390,12 +448,19 @@ impl Network {
 }
 
 /// The checkpoint names of a network's parameters.
-pub fn parameter_names(bidirectional: bool) -> Vec<&'static str> {
+pub fn parameter_names(bidirectional: bool, layers: usize) -> Vec<&'static str> {
     let mut names = PARAMETER_NAMES.to_vec();
     if bidirectional {
         names.extend(REVERSE_PARAMETER_NAMES);
     }
+    names.extend(UPPER_PARAMETER_NAMES[..layers - 1].iter().flatten());
     names
+}
+
+/// `rows` `[N, W]` with a constant-1 column appended (the bias's input), `[N, W + 1]`.
+fn with_ones(rows: &Tensor) -> Result<Tensor> {
+    let ones = Tensor::ones((rows.dim(0)?, 1), DType::F32, rows.device())?;
+    Tensor::cat(&[rows, &ones], 1)
 }
 
 /// The row order `[T·B]` that reverses each sequence of a time-major batch in place, its
@@ -473,7 +538,7 @@ mod tests {
     fn an_auxiliary_head_adds_outputs_without_changing_the_classes() {
         let (steps, batch, f, h) = (7, 2, 3, 5);
         let mut rng = Rng::new(4);
-        let net = Network::init(f, h, 12, false, &mut rng).unwrap();
+        let net = Network::init(f, h, 12, false, 1, &mut rng).unwrap();
         let aux = net.with_aux_head(40, &mut rng).unwrap();
         assert_eq!((aux.classes(), aux.aux_classes()), (12, 40));
         let x: Vec<f32> = (0..steps * batch * (f + 1))
@@ -503,9 +568,21 @@ mod tests {
 
     #[test]
     fn fused_recurrence_matches_reference_autograd() {
+        fused_matches_reference(1);
+    }
+
+    #[test]
+    fn stacked_layers_match_reference_autograd() {
+        fused_matches_reference(3);
+    }
+
+    /// The fused forward pass of a network of `layers` layers against the op-by-op one: logits
+    /// and every parameter's gradient.
+    fn fused_matches_reference(layers: usize) {
         let (steps, batch, f, h, c) = (40, 3, 5, 16, 12);
         let mut rng = Rng::new(2);
-        let net = Network::init(f, h, c, false, &mut rng).unwrap();
+        let net = Network::init(f, h, c, false, layers, &mut rng).unwrap();
+        assert_eq!(net.parameters().len(), 5 + 3 * (layers - 1));
         let x: Vec<f32> = (0..steps * batch * (f + 1))
             .map(|i| {
                 if i % (f + 1) == f {
@@ -539,7 +616,7 @@ mod tests {
             .unwrap()
             .backward()
             .unwrap();
-        for (var, name) in net.parameters().iter().zip(PARAMETER_NAMES) {
+        for (var, name) in net.parameters().iter().zip(net.parameter_names()) {
             let a = flat(g1.get(var.as_tensor()).unwrap());
             let b = flat(g2.get(var.as_tensor()).unwrap());
             close(&a, &b, name);

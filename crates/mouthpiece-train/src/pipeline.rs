@@ -46,7 +46,8 @@ pub struct TrainJob {
     pub val_speakers: Vec<String>,
     /// Speaker, gender and sentence per file (see `mouthpiece_io::corpus`).
     pub manifest: Option<PathBuf>,
-    /// The recipe (the `--init` model's size overrides its `hidden`).
+    /// The recipe (the `--init` model's shape overrides its `hidden`, `bidirectional` and
+    /// `layers`).
     pub recipe: Recipe,
     /// Overrides the recipe's `max_epochs`.
     pub epochs: Option<usize>,
@@ -296,7 +297,8 @@ fn describe_prior_match(found: &PriorMatch) -> String {
     )
 }
 
-/// The job's recipe, with the hidden size of the `--init` model, checked.
+/// The job's recipe, with the shape (hidden size, directions, layers) of the `--init` model,
+/// checked.
 fn effective_recipe(
     job: &TrainJob,
     init: Option<&Model>,
@@ -351,6 +353,14 @@ fn effective_recipe(
             ));
         }
         recipe.bidirectional = model.is_offline();
+        let layers = model.metadata().layers;
+        if recipe.layers != layers {
+            observer.info(&format!(
+                "--init: keeping the model's {layers} layer(s) (the recipe says {})",
+                recipe.layers
+            ));
+        }
+        recipe.layers = layers;
     }
     recipe.validate()?;
     if recipe.shift > TAIL_FRAMES {
@@ -458,6 +468,7 @@ fn initial_state(
             recipe.hidden,
             job.outputs.classes(),
             recipe.bidirectional,
+            recipe.layers,
             &mut Rng::derive(job.seed, "init", 0),
         )?,
     };

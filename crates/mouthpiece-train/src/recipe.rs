@@ -1,7 +1,7 @@
 //! Named training recipes: every hyper-parameter of a run, recorded in the model's provenance.
 
 use crate::error::TrainError;
-use mouthpiece_core::model::{closed_lips_bias_in_range, MAX_CLOSED_LIPS_BIAS};
+use mouthpiece_core::model::{closed_lips_bias_in_range, MAX_CLOSED_LIPS_BIAS, MAX_LAYERS};
 use mouthpiece_perturb::AugmentSpec;
 use serde::{Deserialize, Serialize};
 
@@ -12,6 +12,11 @@ pub struct Recipe {
     pub name: String,
     /// LSTM hidden size.
     pub hidden: usize,
+    /// Stacked unidirectional LSTM layers, 1 to the engine's `MAX_LAYERS` (1: the paper's; an
+    /// offline model has one). Each adds a layer's arithmetic per step and no latency. Recipes
+    /// recorded before it existed read as 1.
+    #[serde(default = "one_layer")]
+    pub layers: usize,
     /// Temporal shift d in 10 ms steps: the output after feature frame t is scored against the
     /// target of step t − d.
     pub shift: usize,
@@ -80,6 +85,10 @@ fn constant_rate() -> f64 {
     1.0
 }
 
+fn one_layer() -> usize {
+    1
+}
+
 /// The recipes `--recipe` accepts.
 pub const RECIPE_NAMES: [&str; 3] = ["paper", "default", "offline"];
 
@@ -92,6 +101,7 @@ impl Recipe {
         Recipe {
             name: "paper".into(),
             hidden: 200,
+            layers: 1,
             shift: 6,
             learning_rate: 0.001,
             lr_decay: 1.0,
@@ -203,6 +213,12 @@ impl Recipe {
         if self.hidden == 0 || self.batch_size == 0 || self.max_epochs == 0 {
             return fail("hidden, batch_size and max_epochs must be positive");
         }
+        if !(1..=MAX_LAYERS).contains(&self.layers) {
+            return fail(&format!("layers must be 1 to {MAX_LAYERS}"));
+        }
+        if self.bidirectional && self.layers > 1 {
+            return fail("a bidirectional (offline) network has one layer");
+        }
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
             return fail("learning_rate must be positive");
         }
@@ -276,6 +292,22 @@ mod tests {
         assert_eq!((d.label_smoothing, d.mouth_class_loss), (0.0, 0.0));
         assert_eq!((d.phone_loss, Recipe::offline().phone_loss), (0.5, 0.5));
         assert_eq!((d.distill, Recipe::paper().distill), (0.5, 0.0));
+    }
+
+    #[test]
+    fn layers_are_checked_and_older_recipes_have_one() {
+        let with = |layers, r: Recipe| Recipe { layers, ..r }.validate();
+        assert!(with(2, Recipe::default_recipe()).is_ok());
+        for bad in [0, MAX_LAYERS + 1] {
+            let err = with(bad, Recipe::default_recipe()).unwrap_err().to_string();
+            assert!(err.contains("layers must be 1 to"), "{err}");
+        }
+        let err = with(2, Recipe::offline()).unwrap_err().to_string();
+        assert!(err.contains("bidirectional"), "{err}");
+        let mut json = serde_json::to_value(Recipe::default_recipe()).unwrap();
+        json.as_object_mut().unwrap().remove("layers").unwrap();
+        let read: Recipe = serde_json::from_value(json).unwrap();
+        assert_eq!(read, Recipe::default_recipe());
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The trainer's candle forward pass and the engine's inference (`Lstm::run`, which equals
 //! `Lstm::step` frame by frame, on the model as exported and re-read from bytes) compute the
-//! same logits, for live and offline (bidirectional) networks.
+//! same logits, for live (one layer or stacked) and offline (bidirectional) networks.
 
 use candle_core::{Device, Tensor};
 use mouthpiece_core::model::Lstm;
@@ -22,7 +22,7 @@ fn random_features(steps: usize, rng: &mut Rng) -> Vec<f32> {
 
 #[test]
 fn candle_forward_matches_engine_lstm_step() {
-    let worst = compare(false, &[500, 500, 500]);
+    let worst = compare(false, 1, &[500, 500, 500]);
     eprintln!("largest logit difference over 3 × 5 s: {worst:e}");
     assert!(worst < 1e-4, "largest logit difference {worst}");
 }
@@ -31,28 +31,36 @@ fn candle_forward_matches_engine_lstm_step() {
 /// backwards from its own end) against `Lstm::run` on each sequence alone.
 #[test]
 fn bidirectional_forward_matches_engine_lstm_run() {
-    let worst = compare(true, &[500, 320, 41]);
+    let worst = compare(true, 1, &[500, 320, 41]);
     eprintln!("largest logit difference, bidirectional: {worst:e}");
+    assert!(worst < 1e-4, "largest logit difference {worst}");
+}
+
+/// Two stacked layers, written to a model file and read back.
+#[test]
+fn stacked_forward_matches_engine_lstm_step() {
+    let worst = compare(false, 2, &[500, 500]);
+    eprintln!("largest logit difference, two layers: {worst:e}");
     assert!(worst < 1e-4, "largest logit difference {worst}");
 }
 
 /// The largest logit difference between the trainer's forward pass over one padded batch of
 /// sequences of `lengths` steps and the exported model's inference on each sequence.
-fn compare(bidirectional: bool, lengths: &[usize]) -> f32 {
+fn compare(bidirectional: bool, layers: usize, lengths: &[usize]) -> f32 {
     let mut rng = Rng::new(11);
     // Trained-looking weights are larger than the initial ones: scale them up so the gates
     // saturate sometimes, where rounding differences would show.
-    let mut weights = Network::init(F, 200, NUM_VISEMES, bidirectional, &mut rng)
+    let mut weights = Network::init(F, 200, NUM_VISEMES, bidirectional, layers, &mut rng)
         .unwrap()
         .to_weights()
         .unwrap();
     for w in weights.weight_ih.iter_mut().chain(&mut weights.weight_hh) {
         *w *= 4.0;
     }
-    if let Some(r) = &mut weights.reverse {
-        r.weight_ih
+    for d in weights.reverse.iter_mut().chain(&mut weights.upper_layers) {
+        d.weight_ih
             .iter_mut()
-            .chain(&mut r.weight_hh)
+            .chain(&mut d.weight_hh)
             .for_each(|w| *w *= 4.0);
     }
     let net = Network::from_weights(&weights).unwrap();
@@ -72,6 +80,7 @@ fn compare(bidirectional: bool, lengths: &[usize]) -> f32 {
     .unwrap();
     let model = Model::from_bytes(&model.to_bytes()).unwrap();
     assert_eq!(model.is_offline(), bidirectional);
+    assert_eq!(model.metadata().layers, layers);
 
     let (steps, batch) = (lengths[0], lengths.len());
     let raw: Vec<Vec<f32>> = lengths

@@ -74,6 +74,7 @@ fn fresh_state(recipe: &Recipe, seed: u64, train_set: &Dataset) -> TrainState {
         recipe.hidden,
         NUM_VISEMES,
         recipe.bidirectional,
+        recipe.layers,
         &mut Rng::derive(seed, "init", 0),
     )
     .unwrap();
@@ -165,6 +166,12 @@ fn resume_continues_exactly() {
         ..tiny_recipe()
     };
     resume_matches_a_straight_run(averaged, "averaged");
+    let stacked = Recipe {
+        layers: 2,
+        weight_average: Some(0.9),
+        ..tiny_recipe()
+    };
+    resume_matches_a_straight_run(stacked, "two layers");
 }
 
 fn resume_matches_a_straight_run(recipe: Recipe, name: &str) {
@@ -221,6 +228,8 @@ fn resume_matches_a_straight_run(recipe: Recipe, name: &str) {
         model_bytes(&resumed, &recipe),
         model_bytes(&straight, &recipe)
     );
+    let exported = mouthpiece_core::Model::from_bytes(&model_bytes(&resumed, &recipe)).unwrap();
+    assert_eq!(exported.metadata().layers, recipe.layers);
 
     let other = RunIdentity {
         seed: 4,
@@ -344,7 +353,7 @@ fn check_gradients(bidirectional: bool, picks: &[(usize, usize)]) {
         TargetMix::default(),
     )
     .unwrap();
-    let weights = Network::init(F, 3, NUM_VISEMES, bidirectional, &mut Rng::new(4))
+    let weights = Network::init(F, 3, NUM_VISEMES, bidirectional, 1, &mut Rng::new(4))
         .unwrap()
         .to_weights()
         .unwrap();

@@ -121,6 +121,45 @@ fn past_only_deltas_and_shift_zero_give_the_lowest_latency() {
 }
 
 #[test]
+fn stacked_layers_train_stream_and_say_so_at_the_same_latency() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("l2.safetensors");
+    let extra = ["--epochs", "1", "--set", "layers=2", "--set", "hidden=32"];
+    let loaded = trained(&model, &extra);
+    assert_eq!(loaded.metadata().layers, 2);
+    assert_eq!(loaded.weights().upper_layers.len(), 1);
+    assert!(
+        (loaded.latency_ms() - 122.5).abs() < 1e-9,
+        "{}",
+        loaded.latency_ms()
+    );
+    let info = mouthpiece(&["info", "-m", arg(&model)]);
+    assert!(
+        printed(&info).contains("network:      2-layer LSTM, 28 inputs, 32 hidden"),
+        "{}",
+        printed(&info)
+    );
+    let clip = corpus().join("austen-0880.flac");
+    let sync = mouthpiece(&["sync", arg(&clip), "--model", arg(&model)]);
+    assert!(sync.status.success(), "{}", printed(&sync));
+    assert!(String::from_utf8_lossy(&sync.stdout).lines().count() > 2);
+    let both = [
+        "--force",
+        "--set",
+        "layers=2",
+        "--set",
+        "bidirectional=true",
+    ];
+    let offline = train(&model, &both);
+    assert!(!offline.status.success());
+    assert!(
+        printed(&offline).contains("bidirectional"),
+        "{}",
+        printed(&offline)
+    );
+}
+
+#[test]
 fn keep_epochs_writes_every_epochs_model_and_the_best_is_the_output() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.safetensors");

@@ -6,7 +6,7 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use super::{
     closed_lips_bias_in_range, DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs,
-    MAX_CLOSED_LIPS_BIAS, MODEL_FORMAT, MODEL_FORMAT_VERSION,
+    MAX_CLOSED_LIPS_BIAS, MAX_LAYERS, MODEL_FORMAT, MODEL_FORMAT_VERSION,
 };
 
 const METADATA_KEY: &str = "mouthpiece";
@@ -77,22 +77,28 @@ impl Model {
             .ok_or(ModelError::MissingMetadata)?;
         let metadata = parse_metadata(json)?;
         let outputs = check_outputs(&metadata)?;
+        check_layers(&metadata)?;
         let (f, h, c) = (metadata.features.dim(), metadata.hidden, outputs.classes());
         let read = |name: &str, shape: &[usize]| read_tensor(&tensors, name, shape);
         let directions = 1 + usize::from(metadata.bidirectional);
-        let direction = |prefix: &str| -> Result<DirectionWeights, ModelError> {
-            Ok(DirectionWeights {
-                weight_ih: read(&format!("{prefix}.weight_ih"), &[4 * h, f])?,
-                weight_hh: read(&format!("{prefix}.weight_hh"), &[4 * h, h])?,
-                bias_ih: read(&format!("{prefix}.bias_ih"), &[4 * h])?,
-                bias_hh: read(&format!("{prefix}.bias_hh"), &[4 * h])?,
-            })
-        };
-        let forward = direction("lstm")?;
+        let direction =
+            |names: [String; 4], input: usize| -> Result<DirectionWeights, ModelError> {
+                let [ih, hh, b_ih, b_hh] = names;
+                Ok(DirectionWeights {
+                    weight_ih: read(&ih, &[4 * h, input])?,
+                    weight_hh: read(&hh, &[4 * h, h])?,
+                    bias_ih: read(&b_ih, &[4 * h])?,
+                    bias_hh: read(&b_hh, &[4 * h])?,
+                })
+            };
+        let forward = direction(tensor_names("lstm", ""), f)?;
         let reverse = match metadata.bidirectional {
-            true => Some(direction("lstm_reverse")?),
+            true => Some(direction(tensor_names("lstm_reverse", ""), f)?),
             false => None,
         };
+        let upper_layers = (1..metadata.layers)
+            .map(|k| direction(tensor_names("lstm", &format!("_l{k}")), h))
+            .collect::<Result<_, _>>()?;
         let weights = LstmWeights {
             input: f,
             hidden: h,
@@ -104,6 +110,7 @@ impl Model {
             output_weight: read("output.weight", &[c, directions * h])?,
             output_bias: read("output.bias", &[c])?,
             reverse,
+            upper_layers,
         };
         let norm_mean = read("norm.mean", &[f])?;
         let norm_std = read("norm.std", &[f])?;
@@ -112,7 +119,7 @@ impl Model {
 
     /// Serialises the model to safetensors bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let bytes: Vec<(&str, Vec<u8>, Vec<usize>)> = self
+        let bytes: Vec<(String, Vec<u8>, Vec<usize>)> = self
             .tensors()
             .into_iter()
             .map(|(name, data, shape)| {
@@ -126,7 +133,7 @@ impl Model {
         let views = bytes.iter().map(|(name, data, shape)| {
             let view = TensorView::new(Dtype::F32, shape.clone(), data)
                 .expect("tensor sizes match their shapes by construction");
-            (*name, view)
+            (name.as_str(), view)
         });
         let json = serde_json::to_string(&self.metadata).expect("metadata serialises");
         let info = HashMap::from([(METADATA_KEY.to_string(), json)]);
@@ -134,31 +141,40 @@ impl Model {
     }
 
     /// The file's tensors: name, values and shape (the shape the metadata implies).
-    fn tensors(&self) -> Vec<(&'static str, &[f32], Vec<usize>)> {
+    fn tensors(&self) -> Vec<(String, &[f32], Vec<usize>)> {
         let w = &self.weights;
         let (f, h, c) = (w.input, w.hidden, w.classes);
         let mut parts = vec![
-            ("norm.mean", &self.norm_mean[..], vec![f]),
-            ("norm.std", &self.norm_std, vec![f]),
-            ("lstm.weight_ih", &w.weight_ih, vec![4 * h, f]),
-            ("lstm.weight_hh", &w.weight_hh, vec![4 * h, h]),
-            ("lstm.bias_ih", &w.bias_ih, vec![4 * h]),
-            ("lstm.bias_hh", &w.bias_hh, vec![4 * h]),
-            (
-                "output.weight",
-                &w.output_weight,
-                vec![c, w.directions() * h],
-            ),
-            ("output.bias", &w.output_bias, vec![c]),
+            ("norm.mean".to_string(), &self.norm_mean[..], vec![f]),
+            ("norm.std".to_string(), &self.norm_std[..], vec![f]),
         ];
+        let forward = [&w.weight_ih, &w.weight_hh, &w.bias_ih, &w.bias_hh];
+        let mut layers = vec![(tensor_names("lstm", ""), forward, f)];
         if let Some(r) = &w.reverse {
-            parts.extend([
-                ("lstm_reverse.weight_ih", &r.weight_ih[..], vec![4 * h, f]),
-                ("lstm_reverse.weight_hh", &r.weight_hh, vec![4 * h, h]),
-                ("lstm_reverse.bias_ih", &r.bias_ih, vec![4 * h]),
-                ("lstm_reverse.bias_hh", &r.bias_hh, vec![4 * h]),
-            ]);
+            let reverse = [&r.weight_ih, &r.weight_hh, &r.bias_ih, &r.bias_hh];
+            layers.push((tensor_names("lstm_reverse", ""), reverse, f));
         }
+        for (k, l) in w.upper_layers.iter().enumerate() {
+            let layer = [&l.weight_ih, &l.weight_hh, &l.bias_ih, &l.bias_hh];
+            layers.push((tensor_names("lstm", &format!("_l{}", k + 1)), layer, h));
+        }
+        for (names, [ih, hh, b_ih, b_hh], input) in layers {
+            let shapes = [vec![4 * h, input], vec![4 * h, h], vec![4 * h], vec![4 * h]];
+            let values: [&[f32]; 4] = [ih, hh, b_ih, b_hh];
+            parts.extend(
+                names
+                    .into_iter()
+                    .zip(values)
+                    .zip(shapes)
+                    .map(|((n, v), s)| (n, v, s)),
+            );
+        }
+        parts.push((
+            "output.weight".to_string(),
+            &w.output_weight,
+            vec![c, w.directions() * h],
+        ));
+        parts.push(("output.bias".to_string(), &w.output_bias, vec![c]));
         parts
     }
 
@@ -188,6 +204,14 @@ impl Model {
                 w.directions()
             )));
         }
+        check_layers(m)?;
+        if w.layers() != m.layers {
+            return Err(ModelError::Inconsistent(format!(
+                "metadata says {} layer(s), the weights have {}",
+                m.layers,
+                w.layers()
+            )));
+        }
         check_closed_lips_bias(m.closed_lips_bias, m)?;
         check_lengths(self)?;
         if let Some(d) = self.norm_std.iter().position(|&s| s <= 0.0) {
@@ -195,6 +219,30 @@ impl Model {
         }
         Ok(())
     }
+}
+
+/// The four tensor names of a layer: `PREFIX.weight_ih SUFFIX`, `weight_hh`, `bias_ih`,
+/// `bias_hh` (suffix `_lK` for stacked layer K, as PyTorch names them).
+fn tensor_names(prefix: &str, suffix: &str) -> [String; 4] {
+    ["weight_ih", "weight_hh", "bias_ih", "bias_hh"].map(|t| format!("{prefix}.{t}{suffix}"))
+}
+
+/// The layer count is one the engine runs: 1 to [`MAX_LAYERS`], and 1 if bidirectional.
+/// Checked before any tensor is read, so a file cannot ask for a million layers.
+fn check_layers(m: &ModelMetadata) -> Result<(), ModelError> {
+    if !(1..=MAX_LAYERS).contains(&m.layers) {
+        return Err(ModelError::Inconsistent(format!(
+            "layers {} is not within 1 to {MAX_LAYERS}",
+            m.layers
+        )));
+    }
+    if m.bidirectional && m.layers > 1 {
+        return Err(ModelError::Inconsistent(format!(
+            "a bidirectional model has one layer, the metadata says {}",
+            m.layers
+        )));
+    }
+    Ok(())
 }
 
 /// Whether `bias` may be the closed-lips bias of the model `m` describes.
@@ -366,6 +414,54 @@ mod tests {
         )
         .unwrap_err();
         assert!(err.to_string().contains("bidirectional"), "{err}");
+    }
+
+    fn stacked(layers: usize) -> Model {
+        Model::seeded_layers(16, 6, layers, 3)
+    }
+
+    #[test]
+    fn stacked_layers_round_trip_and_are_checked() {
+        let model = stacked(3);
+        let back = Model::from_bytes(&model.to_bytes()).unwrap();
+        assert_eq!(back.metadata().layers, 3);
+        assert_eq!(back.weights(), model.weights());
+        // Single-layer files do not mention the field, so older files read the same.
+        assert!(!String::from_utf8_lossy(&Model::seeded(16, 6, 3).to_bytes()).contains("layers"));
+        for bad in [0, MAX_LAYERS + 1, usize::MAX] {
+            let err = refusal(stacked(2), |m| m.layers = bad);
+            assert!(
+                err.contains(&format!("layers {bad} is not within")),
+                "{err}"
+            );
+        }
+        // More layers claimed than stored: the first missing tensor is named.
+        let err = refusal(stacked(2), |m| m.layers = 3);
+        assert!(err.contains("lstm.weight_ih_l2"), "{err}");
+        // A layer's input is the hidden state below it, and its shape is checked as such.
+        let model = stacked(2);
+        let bytes = with_tensor(
+            &model,
+            "lstm.weight_ih_l1",
+            vec![0.0; 64 * 28],
+            vec![64, 28],
+        );
+        let err = Model::from_bytes(&bytes).unwrap_err().to_string();
+        assert!(
+            err.contains("lstm.weight_ih_l1") && err.contains("[64, 16]"),
+            "{err}"
+        );
+        let err = refusal(Model::seeded_offline(16, 3), |m| m.layers = 2);
+        assert!(err.contains("bidirectional model has one layer"), "{err}");
+        let single = Model::seeded(16, 6, 3);
+        let mut meta = single.metadata().clone();
+        meta.layers = 2;
+        let parts = (single.norm_mean().to_vec(), single.norm_std().to_vec());
+        let err = Model::new(meta, parts.0, parts.1, single.weights().clone()).unwrap_err();
+        assert!(
+            err.to_string().contains("2 layer(s), the weights have 1"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -1,5 +1,7 @@
-//! Single-layer LSTM inference: unidirectional, one 10 ms step at a time without allocation (the
-//! engine's), or bidirectional over a whole recording ([`Lstm::run`]; offline models).
+//! LSTM inference: unidirectional, one 10 ms step at a time without allocation (the engine's),
+//! or bidirectional over a whole recording ([`Lstm::run`]; offline models). A unidirectional
+//! network may stack layers, each reading the hidden state of the one below at the same step
+//! (so stacking adds no latency); a bidirectional one has a single layer.
 //!
 //! Weights follow PyTorch's `nn.LSTM` layout (gates in the order input, forget, cell, output), so
 //! models trained elsewhere can be imported unchanged. At load time the input and recurrent
@@ -35,6 +37,10 @@ pub struct LstmWeights {
     /// The second direction of a bidirectional model, run from the end of the recording to its
     /// start; `None` for the engine's unidirectional models.
     pub reverse: Option<DirectionWeights>,
+    /// The layers stacked above the first, bottom to top, in a unidirectional network: each
+    /// reads the hidden state of the layer below (`weight_ih` `[4H, H]`), and the output layer
+    /// reads the top one. Empty for the paper's single layer.
+    pub upper_layers: Vec<DirectionWeights>,
 }
 
 /// The recurrent weights of one direction, in the same layout as [`LstmWeights`]'.
@@ -72,7 +78,32 @@ impl LstmWeights {
             output_weight: draw(classes * hidden),
             output_bias: draw(classes),
             reverse: None,
+            upper_layers: Vec::new(),
         }
+    }
+
+    /// A unidirectional network of `layers` stacked layers with deterministic small random
+    /// weights (the first layer's as [`LstmWeights::seeded`]'s).
+    pub fn seeded_layers(
+        input: usize,
+        hidden: usize,
+        classes: usize,
+        layers: usize,
+        seed: u64,
+    ) -> Self {
+        let upper_layers = (1..layers)
+            .map(|k| Self::seeded(hidden, hidden, 0, seed ^ (0x1A7E_0000 + k as u64)))
+            .map(|w| w.forward_direction())
+            .collect();
+        LstmWeights {
+            upper_layers,
+            ..Self::seeded(input, hidden, classes, seed)
+        }
+    }
+
+    /// Stacked layers: 1 for the paper's network and for bidirectional ones.
+    pub fn layers(&self) -> usize {
+        1 + self.upper_layers.len()
     }
 
     /// A bidirectional network with deterministic small random weights.
@@ -132,6 +163,8 @@ pub struct Lstm {
     classes: usize,
     forward: Cell,
     reverse: Option<Cell>,
+    /// The layers above `forward`, bottom to top.
+    upper: Vec<Cell>,
     output_weight: Vec<f32>,
     output_bias: Vec<f32>,
 }
@@ -149,9 +182,15 @@ struct Cell {
     gates_bias: Vec<f32>,
 }
 
-/// The recurrent state of one stream plus its scratch buffers.
+/// The recurrent state of one stream plus its scratch buffers: one [`LayerState`] per layer.
 #[derive(Debug, Clone)]
 pub struct LstmState {
+    layers: Vec<LayerState>,
+}
+
+/// One layer's recurrent state and scratch buffers.
+#[derive(Debug, Clone)]
+struct LayerState {
     /// `[x; h]`: the input is copied in front of the previous hidden state.
     xh: Vec<f32>,
     cell: Vec<f32>,
@@ -167,6 +206,9 @@ impl Lstm {
             classes: w.classes,
             forward: Cell::new(w.input, w.hidden, &w.forward_direction()),
             reverse: w.reverse.as_ref().map(|r| Cell::new(w.input, w.hidden, r)),
+            upper: (w.upper_layers.iter())
+                .map(|l| Cell::new(w.hidden, w.hidden, l))
+                .collect(),
             output_weight: w.output_weight.clone(),
             output_bias: w.output_bias.clone(),
         }
@@ -193,16 +235,31 @@ impl Lstm {
         self.reverse.is_some()
     }
 
+    /// Stacked layers (1 for the paper's network).
+    pub fn layers(&self) -> usize {
+        1 + self.upper.len()
+    }
+
     /// A zero state (the state at the start of a stream).
     pub fn new_state(&self) -> LstmState {
-        self.forward.new_state()
+        let layers = std::iter::once(&self.forward).chain(&self.upper);
+        LstmState {
+            layers: layers.map(Cell::new_state).collect(),
+        }
     }
 
     /// Advances `state` by one input frame `x` and writes the output logits. Unidirectional
     /// networks only (the engine refuses bidirectional models).
     pub fn step(&self, state: &mut LstmState, x: &[f32], logits: &mut [f32]) {
         debug_assert!(self.reverse.is_none(), "a bidirectional LSTM cannot stream");
-        let hidden = self.forward.advance(state, x);
+        let (first, above) = state
+            .layers
+            .split_first_mut()
+            .expect("a state has a layer per layer of its LSTM");
+        let mut hidden = self.forward.advance(first, x);
+        for (cell, layer) in self.upper.iter().zip(above) {
+            hidden = cell.advance(layer, hidden);
+        }
         for (out, (row, b)) in logits.iter_mut().zip(
             self.output_weight
                 .chunks_exact(self.hidden)
@@ -218,7 +275,10 @@ impl Lstm {
     pub fn run(&self, frames: &[f32]) -> Vec<f32> {
         let h = self.hidden;
         let steps = frames.len() / self.input;
-        let forward = self.forward.run(frames.chunks_exact(self.input));
+        let mut forward = self.forward.run(frames.chunks_exact(self.input));
+        for cell in &self.upper {
+            forward = cell.run(forward.chunks_exact(h));
+        }
         let reverse = self
             .reverse
             .as_ref()
@@ -263,8 +323,8 @@ impl Cell {
         }
     }
 
-    fn new_state(&self) -> LstmState {
-        LstmState {
+    fn new_state(&self) -> LayerState {
+        LayerState {
             xh: vec![0.0; self.input + self.hidden],
             cell: vec![0.0; self.hidden],
             gates: vec![0.0; padded_rows(4 * self.hidden)],
@@ -272,7 +332,7 @@ impl Cell {
     }
 
     /// One step; returns the new hidden state.
-    fn advance<'s>(&self, state: &'s mut LstmState, x: &[f32]) -> &'s [f32] {
+    fn advance<'s>(&self, state: &'s mut LayerState, x: &[f32]) -> &'s [f32] {
         let (f, h) = (self.input, self.hidden);
         state.xh[..f].copy_from_slice(x);
         state.gates.copy_from_slice(&self.gates_bias);
@@ -301,10 +361,12 @@ impl Cell {
 }
 
 impl LstmState {
-    /// Zeroes the hidden and cell state.
+    /// Zeroes every layer's hidden and cell state.
     pub fn reset(&mut self) {
-        self.xh.fill(0.0);
-        self.cell.fill(0.0);
+        for layer in &mut self.layers {
+            layer.xh.fill(0.0);
+            layer.cell.fill(0.0);
+        }
     }
 }
 
@@ -560,6 +622,60 @@ mod tests {
             stepped.extend_from_slice(&logits);
         }
         assert_eq!(lstm.run(&flat), stepped);
+    }
+
+    #[test]
+    fn stacked_layers_match_reference_equations_stepped_and_run() {
+        let w = LstmWeights::seeded_layers(6, 9, 5, 3, 8);
+        assert_eq!(
+            (w.layers(), w.upper_layers[0].weight_ih.len()),
+            (3, 4 * 9 * 9)
+        );
+        let lstm = Lstm::new(&w);
+        let flat: Vec<f32> = (0..150).map(|i| (i as f32 * 0.41).sin() * 1.5).collect();
+        // Each layer as its own single-layer network: the one below's hidden state is its input.
+        let layer = |d: &DirectionWeights, input: usize| LstmWeights {
+            input,
+            classes: 0,
+            weight_ih: d.weight_ih.clone(),
+            weight_hh: d.weight_hh.clone(),
+            bias_ih: d.bias_ih.clone(),
+            bias_hh: d.bias_hh.clone(),
+            ..w.clone()
+        };
+        let mut layers = vec![layer(&w.forward_direction(), 6)];
+        layers.extend(w.upper_layers.iter().map(|d| layer(d, 9)));
+        let top = LstmWeights {
+            upper_layers: Vec::new(),
+            ..layers[2].clone()
+        };
+        let mut states = vec![(vec![0.0; 9], vec![0.0; 9]); 3];
+        let mut state = lstm.new_state();
+        let (mut stepped, mut logits) = (Vec::new(), vec![0.0; 5]);
+        for (t, x) in flat.chunks_exact(6).enumerate() {
+            lstm.step(&mut state, x, &mut logits);
+            stepped.extend_from_slice(&logits);
+            let mut input: Vec<f32> = x.to_vec();
+            for (k, (h, c)) in states.iter_mut().enumerate() {
+                let w = LstmWeights {
+                    classes: if k == 2 { 5 } else { 0 },
+                    output_weight: top.output_weight.clone(),
+                    output_bias: top.output_bias.clone(),
+                    ..layers[k].clone()
+                };
+                let out = reference_step(&w, &input, h, c);
+                input = h.iter().map(|&v| v as f32).collect();
+                if k == 2 {
+                    for (a, b) in logits.iter().zip(&out) {
+                        assert!((*a as f64 - b).abs() < 1e-5, "step {t}: {a} vs {b}");
+                    }
+                }
+            }
+        }
+        assert_eq!(lstm.run(&flat), stepped);
+        state.reset();
+        lstm.step(&mut state, &flat[..6], &mut logits);
+        assert_eq!(logits, stepped[..5], "reset zeroes every layer");
     }
 
     #[test]

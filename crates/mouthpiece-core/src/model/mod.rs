@@ -13,6 +13,7 @@
 //! | `output.weight` | `[C, H]` | hidden state to output logits (`[C, 2H]` if bidirectional) |
 //! | `output.bias` | `[C]` | |
 //! | `lstm_reverse.weight_ih`, `lstm_reverse.weight_hh`, `lstm_reverse.bias_ih`, `lstm_reverse.bias_hh` | as `lstm.*` | the backward direction, only in a bidirectional model |
+//! | `lstm.weight_ih_lK`, `lstm.weight_hh_lK`, `lstm.bias_ih_lK`, `lstm.bias_hh_lK` | `[4H, H]`, `[4H, H]`, `[4H]`, `[4H]` | layer K = 1, 2, … stacked above the first (PyTorch's names), only in a model with `layers` > 1 |
 //!
 //! A *bidirectional* model (`bidirectional: true` in the metadata, shift 0) also reads each
 //! recording from its end: it needs the whole file, so it is an offline model for `sync`, which
@@ -40,6 +41,9 @@ use crate::viseme::{Viseme, VisemeSet, NUM_VISEMES};
 pub const MODEL_FORMAT: &str = "mouthpiece-model";
 /// The model-file version this build reads and writes.
 pub const MODEL_FORMAT_VERSION: u32 = 1;
+
+/// The most stacked layers a model may have ([`ModelMetadata::layers`]).
+pub const MAX_LAYERS: usize = 4;
 
 /// The largest [`ModelMetadata::closed_lips_bias`] a model may carry: e^5 ≈ 150 times M's
 /// probability already shows closed lips almost wherever the model gives them a few percent.
@@ -112,6 +116,10 @@ pub struct ModelMetadata {
     /// the files of unidirectional models.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub bidirectional: bool,
+    /// Stacked LSTM layers, 1 to [`MAX_LAYERS`] (the paper: 1); only a unidirectional model
+    /// stacks. Absent in the files of single-layer models.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub layers: usize,
     /// Added to the log-probability of closed lips (M) in the engine's decision, never to the
     /// probabilities the model reports: e^b times M's probability competes with the other
     /// classes (see [`crate::decision::Decision`]). A viseme model's recipe chooses it; absent
@@ -140,6 +148,7 @@ impl ModelMetadata {
             hidden,
             shift,
             bidirectional: false,
+            layers: 1,
             closed_lips_bias: 0.0,
             provenance: Default::default(),
         }
@@ -155,6 +164,14 @@ impl ModelMetadata {
 
 fn is_zero(x: &f32) -> bool {
     *x == 0.0
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 /// A loaded, validated model.
@@ -211,6 +228,16 @@ impl Model {
             format!("untrained, seeded random weights (seed {seed})").into(),
         );
         model
+    }
+
+    /// [`Model::seeded`] with `layers` stacked LSTM layers.
+    pub fn seeded_layers(hidden: usize, shift: usize, layers: usize, seed: u64) -> Self {
+        let mut metadata = ModelMetadata::new(hidden, shift);
+        metadata.layers = layers;
+        let dim = metadata.features.dim();
+        let weights = LstmWeights::seeded_layers(dim, hidden, NUM_VISEMES, layers, seed);
+        Model::new(metadata, vec![0.0; dim], vec![1.0; dim], weights)
+            .expect("seeded model is valid by construction")
     }
 
     /// A bidirectional (offline) 12-viseme model with seeded random weights, for tests.

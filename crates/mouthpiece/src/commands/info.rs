@@ -117,10 +117,10 @@ fn describe(model: &Model, source: &str, json: bool) -> Result<String> {
     writeln!(
         out,
         "network:      {}LSTM, {} inputs, {} hidden, shift d = {} steps",
-        if meta.bidirectional {
-            "bidirectional "
-        } else {
-            ""
+        match (meta.bidirectional, meta.layers) {
+            (true, _) => "bidirectional ".to_string(),
+            (false, 1) => String::new(),
+            (false, n) => format!("{n}-layer "),
         },
         features.dim(),
         meta.hidden,
