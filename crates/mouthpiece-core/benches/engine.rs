@@ -1,28 +1,38 @@
 //! Engine cost: one 10 ms hop of one stream, and offline throughput.
 //!
-//! `cargo bench -p mouthpiece-core --bench engine`. Models of the paper's size (200 hidden) and
-//! the built-in live model's (256 hidden), d = 6, and offline the offline lip-sync model's (256
-//! hidden each way, `models/offline.safetensors`), with seeded weights: inference cost does not
-//! depend on the weights' values.
+//! `cargo bench -p mouthpiece-core --bench engine`. Models of the paper's size (200 hidden), the
+//! built-in live model's (256 hidden) and two stacked layers of 256 (`train --set layers=2`),
+//! d = 6, and offline the offline lip-sync model's (256 hidden each way,
+//! `models/offline.safetensors`), with seeded weights: inference cost does not depend on the
+//! weights' values.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use mouthpiece_core::features::synth::speech_like;
 use mouthpiece_core::{sync_samples, EngineConfig, LipSync, Model};
 
-/// Hidden sizes measured: the paper's and the built-in model's.
-const HIDDEN_SIZES: [usize; 2] = [200, 256];
+/// The live networks measured, `(hidden, layers)`: the paper's, the built-in model's, and two
+/// stacked layers of the built-in model's size.
+const LIVE_SHAPES: [(usize, usize); 3] = [(200, 1), (256, 1), (256, 2)];
+
+/// A benchmark name's description of a live network.
+fn shape_name((hidden, layers): (usize, usize)) -> String {
+    match layers {
+        1 => format!("{hidden} hidden"),
+        n => format!("{n} layers × {hidden} hidden"),
+    }
+}
 
 fn hop(c: &mut Criterion) {
     let audio = speech_like(16_000, 10.0, 1);
     let mut group = c.benchmark_group("stream");
     group.throughput(Throughput::Elements(1));
-    for hidden in HIDDEN_SIZES {
-        let model = Model::seeded(hidden, 6, 1);
+    for shape in LIVE_SHAPES {
+        let model = Model::seeded_layers(shape.0, 6, shape.1, 1);
         let mut engine = LipSync::new(&model, EngineConfig::default()).unwrap();
         // Warm up past the start-up frames so every hop runs the full pipeline.
         engine.push(&audio[..16_000], |_| {});
         let mut offset = 16_000;
-        group.bench_function(format!("one 10 ms hop ({hidden} hidden)"), |b| {
+        group.bench_function(format!("one 10 ms hop ({})", shape_name(shape)), |b| {
             b.iter(|| {
                 if offset + 160 > audio.len() {
                     offset = 16_000;
@@ -43,7 +53,7 @@ fn offline(c: &mut Criterion) {
     let mut group = c.benchmark_group("offline");
     group.sample_size(10);
     group.throughput(Throughput::Elements(seconds as u64));
-    let live = HIDDEN_SIZES.map(|hidden| (format!("{hidden} hidden"), Model::seeded(hidden, 6, 1)));
+    let live = LIVE_SHAPES.map(|s| (shape_name(s), Model::seeded_layers(s.0, 6, s.1, 1)));
     let offline = (
         "offline, 2 × 256 hidden".to_string(),
         Model::seeded_offline(256, 1),

@@ -232,12 +232,14 @@ impl Model {
 
     /// [`Model::seeded`] with `layers` stacked LSTM layers.
     pub fn seeded_layers(hidden: usize, shift: usize, layers: usize, seed: u64) -> Self {
-        let mut metadata = ModelMetadata::new(hidden, shift);
-        metadata.layers = layers;
-        let dim = metadata.features.dim();
-        let weights = LstmWeights::seeded_layers(dim, hidden, NUM_VISEMES, layers, seed);
-        Model::new(metadata, vec![0.0; dim], vec![1.0; dim], weights)
-            .expect("seeded model is valid by construction")
+        let mut model = Self::seeded(hidden, shift, seed);
+        let input = model.weights.input;
+        model.weights = LstmWeights::seeded_layers(input, hidden, NUM_VISEMES, layers, seed);
+        model.metadata.layers = layers;
+        model
+            .validate()
+            .expect("seeded model is valid by construction");
+        model
     }
 
     /// A bidirectional (offline) 12-viseme model with seeded random weights, for tests.
