@@ -338,29 +338,24 @@ fn effective_recipe(
         ));
     }
     if let Some(model) = init {
-        let hidden = model.metadata().hidden;
-        if recipe.hidden != hidden {
-            observer.info(&format!(
-                "--init: keeping the model's hidden size {hidden} (the recipe says {})",
-                recipe.hidden
-            ));
-        }
-        recipe.hidden = hidden;
-        if recipe.bidirectional != model.is_offline() {
-            observer.info(&format!(
-                "--init: keeping the model's direction(s) (bidirectional: {})",
-                model.is_offline()
-            ));
-        }
-        recipe.bidirectional = model.is_offline();
-        let layers = model.metadata().layers;
-        if recipe.layers != layers {
-            observer.info(&format!(
-                "--init: keeping the model's {layers} layer(s) (the recipe says {})",
-                recipe.layers
-            ));
-        }
-        recipe.layers = layers;
+        let m = model.metadata();
+        let mut keep = |what: &str, recipe_says: String, model_has: String| {
+            if recipe_says != model_has {
+                observer.info(&format!(
+                    "--init: keeping the model's {what} {model_has} (the recipe says {recipe_says})"
+                ));
+            }
+        };
+        keep(
+            "hidden size",
+            recipe.hidden.to_string(),
+            m.hidden.to_string(),
+        );
+        keep("layers", recipe.layers.to_string(), m.layers.to_string());
+        let directions = |bidirectional: bool| if bidirectional { "2" } else { "1" }.to_string();
+        let (said, has) = (recipe.bidirectional, m.bidirectional);
+        keep("directions", directions(said), directions(has));
+        (recipe.hidden, recipe.layers, recipe.bidirectional) = (m.hidden, m.layers, has);
     }
     recipe.validate()?;
     if recipe.shift > TAIL_FRAMES {

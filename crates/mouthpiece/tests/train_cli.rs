@@ -143,6 +143,12 @@ fn stacked_layers_train_stream_and_say_so_at_the_same_latency() {
     let sync = mouthpiece(&["sync", arg(&clip), "--model", arg(&model)]);
     assert!(sync.status.success(), "{}", printed(&sync));
     assert!(String::from_utf8_lossy(&sync.stdout).lines().count() > 2);
+    // Fine-tuning keeps the model's shape, whatever the (paper) recipe says.
+    let tuned_path = dir.path().join("tuned.safetensors");
+    let tune = train(&tuned_path, &["--epochs", "1", "--init", arg(&model)]);
+    assert!(tune.status.success(), "{}", printed(&tune));
+    let tuned = Model::from_bytes(&std::fs::read(&tuned_path).unwrap()).unwrap();
+    assert_eq!((tuned.metadata().layers, tuned.metadata().hidden), (2, 32));
     let both = [
         "--force",
         "--set",
