@@ -348,6 +348,7 @@ write(f"{M}/nan-weight.safetensors",
 write(f"{M}/zero-std.safetensors",
       variant(change_tensors=lambda t: t["norm.std"][2].__setitem__(5, 0.0)))
 write(f"{M}/rhubarb-visemes.safetensors", variant(lambda m: m.update(viseme_set="rhubarb")))
+write(f"{M}/layers-million.safetensors", variant(lambda m: m.update(layers=1000000)))
 EOF
 
 # 2. Compressed formats, from the synthetic 3 s source (no FLAC padding block, so that the

@@ -221,6 +221,10 @@ const MODELS: &[(&str, Option<&str>)] = &[
         "rhubarb-visemes.safetensors",
         Some("inconsistent model: unknown output set \"rhubarb\""),
     ),
+    (
+        "layers-million.safetensors",
+        Some("inconsistent model: layers 1000000 is not within 1 to 4"),
+    ),
 ];
 
 /// `sync --model BAD` and `info --model BAD` name the file and the problem, exit 1 and write
