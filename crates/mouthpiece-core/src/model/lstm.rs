@@ -235,11 +235,6 @@ impl Lstm {
         self.reverse.is_some()
     }
 
-    /// Stacked layers (1 for the paper's network).
-    pub fn layers(&self) -> usize {
-        1 + self.upper.len()
-    }
-
     /// A zero state (the state at the start of a stream).
     pub fn new_state(&self) -> LstmState {
         let layers = std::iter::once(&self.forward).chain(&self.upper);
