@@ -628,22 +628,22 @@ mod tests {
         );
         let lstm = Lstm::new(&w);
         let flat: Vec<f32> = (0..150).map(|i| (i as f32 * 0.41).sin() * 1.5).collect();
-        // Each layer as its own single-layer network: the one below's hidden state is its input.
-        let layer = |d: &DirectionWeights, input: usize| LstmWeights {
+        // Each layer as its own single-layer network: the one below's hidden state is its input,
+        // and only the top one has the output layer (`w`'s).
+        let layer = |d: &DirectionWeights, input: usize, classes: usize| LstmWeights {
             input,
-            classes: 0,
+            classes,
             weight_ih: d.weight_ih.clone(),
             weight_hh: d.weight_hh.clone(),
             bias_ih: d.bias_ih.clone(),
             bias_hh: d.bias_hh.clone(),
             ..w.clone()
         };
-        let mut layers = vec![layer(&w.forward_direction(), 6)];
-        layers.extend(w.upper_layers.iter().map(|d| layer(d, 9)));
-        let top = LstmWeights {
-            upper_layers: Vec::new(),
-            ..layers[2].clone()
-        };
+        let layers = [
+            layer(&w.forward_direction(), 6, 0),
+            layer(&w.upper_layers[0], 9, 0),
+            layer(&w.upper_layers[1], 9, 5),
+        ];
         let mut states = vec![(vec![0.0; 9], vec![0.0; 9]); 3];
         let mut state = lstm.new_state();
         let (mut stepped, mut logits) = (Vec::new(), vec![0.0; 5]);
@@ -651,20 +651,14 @@ mod tests {
             lstm.step(&mut state, x, &mut logits);
             stepped.extend_from_slice(&logits);
             let mut input: Vec<f32> = x.to_vec();
-            for (k, (h, c)) in states.iter_mut().enumerate() {
-                let w = LstmWeights {
-                    classes: if k == 2 { 5 } else { 0 },
-                    output_weight: top.output_weight.clone(),
-                    output_bias: top.output_bias.clone(),
-                    ..layers[k].clone()
-                };
-                let out = reference_step(&w, &input, h, c);
+            let mut expected = Vec::new();
+            for (l, (h, c)) in layers.iter().zip(&mut states) {
+                expected = reference_step(l, &input, h, c);
                 input = h.iter().map(|&v| v as f32).collect();
-                if k == 2 {
-                    for (a, b) in logits.iter().zip(&out) {
-                        assert!((*a as f64 - b).abs() < 1e-5, "step {t}: {a} vs {b}");
-                    }
-                }
+            }
+            assert_eq!(expected.len(), 5);
+            for (a, b) in logits.iter().zip(&expected) {
+                assert!((*a as f64 - b).abs() < 1e-5, "step {t}: {a} vs {b}");
             }
         }
         assert_eq!(lstm.run(&flat), stepped);
