@@ -1,7 +1,8 @@
 //! Checkpoints: the complete [`TrainState`] after an epoch, beside the model being trained.
 //!
 //! For `-o M.safetensors` they are `M.ckpt.safetensors` (weights, Adam moments, the weight
-//! average if any, best weights, normalisation, as f32 tensors) and `M.ckpt.json` (epoch, Adam
+//! average if any, the recent epochs' weights if the recipe averages epochs, best weights,
+//! normalisation, as f32 tensors) and `M.ckpt.json` (epoch, Adam
 //! step, early-stopping counters, history, and what the run was: recipe, seed, data
 //! fingerprint). Both are replaced atomically
 //! (written aside, then renamed); the tensors file carries the epoch too, so a crash between the
@@ -20,6 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::adam::Adam;
 use crate::average::WeightAverage;
 use crate::dataset::NormStats;
+use crate::epoch_mean::RecentEpochs;
 use crate::error::{Result, TrainError};
 use crate::network::{
     parameter_names, Network, PARAMETER_NAMES, REVERSE_PARAMETER_NAMES, UPPER_PARAMETER_NAMES,
@@ -53,6 +55,9 @@ struct CheckpointJson {
     best_epoch: Option<usize>,
     best_val_accuracy: Option<f64>,
     history: Vec<EpochRecord>,
+    /// The epochs whose weights are stored as `recent.EPOCH.*`, oldest first.
+    #[serde(default)]
+    recent_epochs: Vec<usize>,
     rng: String,
 }
 
@@ -86,6 +91,12 @@ pub fn save(model: &Path, state: &TrainState, run: &RunIdentity) -> Result<()> {
         for (i, name) in names.iter().enumerate() {
             let values = Tensor::from_slice(&average.sums[i], params[i].shape(), &Device::Cpu)?;
             tensors.insert(format!("average.{name}"), values);
+        }
+    }
+    for (epoch, values) in state.recent.iter().flat_map(|r| &r.epochs) {
+        for (i, name) in names.iter().enumerate() {
+            let values = Tensor::from_slice(&values[i], params[i].shape(), &Device::Cpu)?;
+            tensors.insert(format!("recent.{epoch}.{name}"), values);
         }
     }
     if let Some(best) = &state.best {
@@ -122,6 +133,11 @@ pub fn save(model: &Path, state: &TrainState, run: &RunIdentity) -> Result<()> {
         best_epoch: state.best.as_ref().map(|b| b.epoch),
         best_val_accuracy: state.best.as_ref().map(|b| b.val_accuracy),
         history: state.history.clone(),
+        recent_epochs: state
+            .recent
+            .iter()
+            .flat_map(|r| r.epochs.iter().map(|(epoch, _)| *epoch))
+            .collect(),
         rng: "per-epoch streams derived from the seed and the epoch number".into(),
     };
     let tmp = tensor_path.with_extension("tmp");
@@ -202,6 +218,26 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
         }
         None => None,
     };
+    let recent = match run.recipe.epoch_average {
+        Some(capacity) if json.recent_epochs.len() <= capacity => {
+            let mut recent = RecentEpochs::new(capacity);
+            for &epoch in &json.recent_epochs {
+                let values = names
+                    .iter()
+                    .map(|name| flat(&format!("recent.{epoch}.{name}")))
+                    .collect::<Result<_>>()?;
+                recent.push(epoch, values);
+            }
+            Some(recent)
+        }
+        Some(_) => {
+            return Err(TrainError::Checkpoint(format!(
+                "{}: more recent epochs than the recipe averages",
+                json_path.display()
+            )))
+        }
+        None => None,
+    };
     let best = match (json.best_epoch, json.best_val_accuracy) {
         (Some(epoch), Some(val_accuracy)) => Some(Best {
             epoch,
@@ -214,6 +250,7 @@ pub fn load(model: &Path, run: &RunIdentity) -> Result<TrainState> {
         network,
         adam,
         average,
+        recent,
         norm: NormStats {
             mean: flat("norm.mean")?,
             std: flat("norm.std")?,

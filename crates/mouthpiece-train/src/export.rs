@@ -12,7 +12,7 @@ use serde_json::{json, Map, Value};
 
 use crate::dataset::{DataSummary, NormStats};
 use crate::recipe::Recipe;
-use crate::trainer::StopReason;
+use crate::trainer::{EpochMean, StopReason};
 
 /// The note on models whose targets were made by the rule animator.
 pub const RULE_LABELS_NOTE: &str = "labels are rule-animated from forced-aligned phones \
@@ -45,10 +45,12 @@ pub struct RunSummary<'a> {
     pub validation: &'a DataSummary,
     /// Epochs trained in all.
     pub epochs_run: usize,
-    /// The exported epoch.
+    /// The best epoch: the one exported unless the recipe averages epochs.
     pub best_epoch: usize,
     /// Best per-step (100 Hz) validation accuracy of the network's forward pass.
     pub best_val_accuracy: f64,
+    /// The mean of the last epochs, exported instead of the best epoch when the recipe says so.
+    pub epoch_mean: Option<EpochMean>,
     /// Why training ended.
     pub stop: StopReason,
     /// The model fine-tuned from (`--init`), described.
@@ -80,15 +82,18 @@ pub fn provenance(run: &RunSummary<'_>) -> Map<String, Value> {
     p.insert("animator_style".into(), run.style.id().into());
     p.insert("data".into(), data_value(run.train));
     p.insert("validation_data".into(), data_value(run.validation));
-    p.insert(
-        "training".into(),
-        json!({
-            "epochs": run.epochs_run,
-            "best_epoch": run.best_epoch,
-            "best_validation_accuracy_100hz": (run.best_val_accuracy * 1e4).round() / 1e4,
-            "stopped": run.stop,
-        }),
-    );
+    let accuracy = |a: f64| (a * 1e4).round() / 1e4;
+    let mut training = json!({
+        "epochs": run.epochs_run,
+        "best_epoch": run.best_epoch,
+        "best_validation_accuracy_100hz": accuracy(run.best_val_accuracy),
+        "stopped": run.stop,
+    });
+    if let Some(mean) = &run.epoch_mean {
+        training["exported_mean_of_epochs"] = json!([mean.epochs.0, mean.epochs.1]);
+        training["mean_validation_accuracy_100hz"] = accuracy(mean.val_accuracy).into();
+    }
+    p.insert("training".into(), training);
     if let Some(init) = &run.init {
         p.insert("fine_tuned_from".into(), init.clone().into());
     }
@@ -224,6 +229,7 @@ mod tests {
             epochs_run: 1,
             best_epoch: 1,
             best_val_accuracy: 0.5,
+            epoch_mean: None,
             stop: StopReason::MaxEpochs,
             init: None,
             teachers: Vec::new(),

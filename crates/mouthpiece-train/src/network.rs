@@ -210,6 +210,12 @@ impl Network {
         })
     }
 
+    /// Every parameter's values, flattened (in [`Network::parameters`] order).
+    pub fn values(&self) -> Result<Vec<Vec<f32>>> {
+        let flat = |v: &&Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();
+        self.parameters().iter().map(flat).collect()
+    }
+
     /// The weights in the engine's layout: the classes' outputs, without auxiliary ones.
     pub fn to_weights(&self) -> Result<LstmWeights> {
         let flat = |v: &Var| v.as_tensor().flatten_all()?.to_vec1::<f32>();

@@ -24,7 +24,9 @@ use crate::network::Network;
 use crate::recipe::Recipe;
 use crate::rng::Rng;
 use crate::teacher::Teachers;
-use crate::trainer::{train, EpochRecord, Observer, Schedule, StopReason, TrainState};
+use crate::trainer::{
+    epoch_mean, train, EpochMean, EpochRecord, Observer, Schedule, StopReason, TrainState,
+};
 
 /// Share of the training items held out for validation when no validation data is named.
 pub const HOLD_OUT_FRACTION: f64 = 0.1;
@@ -94,10 +96,12 @@ pub struct TrainReport {
     pub validation: DataSummary,
     /// Every epoch of the run (including those before a resume).
     pub history: Vec<EpochRecord>,
-    /// The exported epoch (1-based).
+    /// The best epoch (1-based): the one exported unless the recipe averages epochs.
     pub best_epoch: usize,
     /// Its per-step validation accuracy.
     pub best_val_accuracy: f64,
+    /// The mean of the last epochs, when the recipe exports that instead.
+    pub epoch_mean: Option<EpochMean>,
     /// Why training ended.
     pub stop: StopReason,
     /// Seconds of this process spent training (loading excluded).
@@ -187,6 +191,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         .best
         .as_ref()
         .ok_or_else(|| TrainError::Invalid("no epoch was run (is --epochs at least 1?)".into()))?;
+    let (mean, mean_weights) = epoch_mean(&state, &data.val, &recipe)?.unzip();
     let summary = RunSummary {
         recipe: &recipe,
         seed: job.seed,
@@ -197,6 +202,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
         epochs_run: state.epochs_done,
         best_epoch: best.epoch,
         best_val_accuracy: best.val_accuracy,
+        epoch_mean: mean,
         stop,
         init: job
             .init
@@ -204,7 +210,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
             .map(|p| describe_model_file(p, init.as_ref())),
         teachers: teachers.describe(),
     };
-    let mut weights = best.weights.clone();
+    let mut weights = mean_weights.unwrap_or_else(|| best.weights.clone());
     let mut provenance = provenance(&summary);
     if recipe.prior_matching
         && job.outputs == ModelOutputs::Visemes
@@ -227,6 +233,7 @@ pub fn run(job: &TrainJob, observer: &mut dyn Observer) -> Result<TrainReport> {
     Ok(TrainReport {
         best_epoch: best.epoch,
         best_val_accuracy: best.val_accuracy,
+        epoch_mean: mean,
         train: data.train_summary,
         validation: data.val_summary,
         history: state.history,

@@ -47,6 +47,11 @@ pub struct Recipe {
     /// paper).
     #[serde(default)]
     pub weight_average: Option<f64>,
+    /// Export the mean of the judged weights of the run's last N epochs
+    /// ([`crate::epoch_mean`]) instead of the best epoch's (`None`: the best epoch's, the paper).
+    /// The best epoch still decides early stopping; a shorter run averages all its epochs.
+    #[serde(default)]
+    pub epoch_average: Option<usize>,
     /// Share ε of each training target spread evenly over all classes (0: one-hot targets, the
     /// paper). Validation loss is always measured against one-hot targets.
     #[serde(default)]
@@ -113,6 +118,7 @@ impl Recipe {
             grad_clip: None,
             augment: None,
             weight_average: None,
+            epoch_average: None,
             label_smoothing: 0.0,
             mouth_class_loss: 0.0,
             bidirectional: false,
@@ -240,6 +246,12 @@ impl Recipe {
         {
             return fail("weight_average must be in (0, 1)");
         }
+        if self
+            .epoch_average
+            .is_some_and(|n| n == 0 || n > self.max_epochs)
+        {
+            return fail("epoch_average must be 1 to max_epochs");
+        }
         if !(0.0..=1.0).contains(&self.distill) {
             return fail("distill must be in [0, 1]");
         }
@@ -308,6 +320,25 @@ mod tests {
         json.as_object_mut().unwrap().remove("layers").unwrap();
         let read: Recipe = serde_json::from_value(json).unwrap();
         assert_eq!(read, Recipe::default_recipe());
+    }
+
+    #[test]
+    fn an_epoch_average_is_over_one_to_max_epochs() {
+        let with = |n| {
+            let recipe = Recipe {
+                epoch_average: Some(n),
+                ..Recipe::paper()
+            };
+            recipe.validate().map_err(|e| e.to_string())
+        };
+        assert!(with(1).is_ok() && with(200).is_ok());
+        for bad in [0, 201] {
+            let err = with(bad).unwrap_err();
+            assert!(
+                err.contains("epoch_average must be 1 to max_epochs"),
+                "{err}"
+            );
+        }
     }
 
     #[test]

@@ -23,6 +23,7 @@ use crate::batch::{
 };
 use crate::copies::choose_copies;
 use crate::dataset::{Dataset, NormStats, STEPS_PER_SECOND};
+use crate::epoch_mean::RecentEpochs;
 use crate::error::{Result, TrainError};
 use crate::network::{mouth_class_cross_entropy, weighted_cross_entropy, Network};
 use crate::recipe::Recipe;
@@ -78,6 +79,8 @@ pub struct TrainState {
     pub adam: Adam,
     /// The running average of the weights, when the recipe validates and exports it.
     pub average: Option<WeightAverage>,
+    /// The last epochs' judged weights, when the recipe exports their mean.
+    pub recent: Option<RecentEpochs>,
     /// The normalisation the datasets were normalised with (exported with the model).
     pub norm: NormStats,
     /// Epochs finished so far.
@@ -103,6 +106,7 @@ impl TrainState {
             average: recipe
                 .weight_average
                 .map(|decay| WeightAverage::new(decay, &sizes)),
+            recent: recipe.epoch_average.map(RecentEpochs::new),
             network,
             norm,
             epochs_done: 0,
@@ -128,6 +132,9 @@ impl TrainState {
     /// Books a finished epoch whose judged network was `judged`: history, best weights,
     /// early-stopping count. Returns a copy of the best epoch so far.
     fn finish_epoch(&mut self, record: EpochRecord, judged: &Network) -> Result<Best> {
+        if let Some(recent) = &mut self.recent {
+            recent.push(record.epoch, judged.values()?);
+        }
         if record.improved {
             self.best = Some(Best {
                 epoch: record.epoch,
@@ -227,7 +234,7 @@ pub fn train(
             train_accuracy,
             val_loss: val.loss,
             val_accuracy,
-            val_mouth_class: (val.frames.frames > 0).then(|| val.frames.mouth_class()),
+            val_mouth_class: val.mouth_class(),
             train_seconds,
             val_seconds: started.elapsed().as_secs_f64(),
             improved,
@@ -237,6 +244,48 @@ pub fn train(
         observer.epoch_done(&record, &best);
     }
     Ok(StopReason::MaxEpochs)
+}
+
+/// What validation measured of the mean of a run's last epochs ([`crate::epoch_mean`]), the
+/// model a recipe with an `epoch_average` exports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpochMean {
+    /// The first and the last epoch averaged (1-based).
+    pub epochs: (usize, usize),
+    /// Validation accuracy per 10 ms step.
+    pub val_accuracy: f64,
+    /// Mouth class of the decided validation tracks, as [`EpochRecord::val_mouth_class`].
+    pub val_mouth_class: Option<f64>,
+}
+
+/// The mean of `state`'s recent epochs and its validation on `val_set`; `None` when the
+/// recipe exports the best epoch instead (or no epoch ran).
+pub fn epoch_mean(
+    state: &TrainState,
+    val_set: &Dataset,
+    recipe: &Recipe,
+) -> Result<Option<(EpochMean, LstmWeights)>> {
+    let Some(recent) = &state.recent else {
+        return Ok(None);
+    };
+    let (Some(values), Some(epochs)) = (recent.mean(), recent.span()) else {
+        return Ok(None);
+    };
+    let net = state.network.with_values(&values)?;
+    let decision = Decision::new(recipe.closed_lips_bias);
+    let val = evaluate(
+        &net,
+        val_set,
+        &segments(val_set, None),
+        recipe.shift,
+        decision,
+    )?;
+    let mean = EpochMean {
+        epochs,
+        val_accuracy: val.step_accuracy,
+        val_mouth_class: val.mouth_class(),
+    };
+    Ok(Some((mean, net.to_weights()?)))
 }
 
 /// One pass over the training segments; returns (mean loss, accuracy) per scored step.
@@ -323,10 +372,7 @@ fn train_batch(
     if let Some(max_norm) = recipe.grad_clip {
         clip_global_norm(&mut grad_vecs, max_norm);
     }
-    let mut values: Vec<Vec<f32>> = params
-        .iter()
-        .map(|v| v.as_tensor().flatten_all()?.to_vec1::<f32>())
-        .collect::<candle_core::Result<_>>()?;
+    let mut values = net.values()?;
     state.adam.update(&mut values, &grad_vecs);
     if let Some(average) = &mut state.average {
         average.update(&values);
@@ -360,6 +406,13 @@ pub struct Validation {
     pub step_accuracy: f64,
     /// The decided 24 fps tracks ([`decided_frames`]).
     pub frames: FrameCounts,
+}
+
+impl Validation {
+    /// The decided tracks' mouth class; `None` for a phone model, which has no tracks.
+    pub fn mouth_class(&self) -> Option<f64> {
+        (self.frames.frames > 0).then(|| self.frames.mouth_class())
+    }
 }
 
 /// Validation figures of `net` on `segs` (whole utterances) at temporal shift `shift`, its

@@ -169,9 +169,10 @@ fn resume_continues_exactly() {
     let stacked = Recipe {
         layers: 2,
         weight_average: Some(0.9),
+        epoch_average: Some(2),
         ..tiny_recipe()
     };
-    resume_matches_a_straight_run(stacked, "two layers");
+    resume_matches_a_straight_run(stacked, "two layers, epochs averaged");
 }
 
 fn resume_matches_a_straight_run(recipe: Recipe, name: &str) {
@@ -224,6 +225,15 @@ fn resume_matches_a_straight_run(recipe: Recipe, name: &str) {
     );
     assert_eq!(resumed.adam, straight.adam);
     assert_eq!(resumed.average, straight.average);
+    assert_eq!(resumed.recent, straight.recent);
+    if recipe.epoch_average.is_some() {
+        let span = resumed.recent.as_ref().and_then(|r| r.span());
+        assert_eq!(
+            span,
+            Some((2, 3)),
+            "the checkpoint kept epoch 2 for the mean"
+        );
+    }
     assert_eq!(
         model_bytes(&resumed, &recipe),
         model_bytes(&straight, &recipe)

@@ -166,6 +166,54 @@ fn stacked_layers_train_stream_and_say_so_at_the_same_latency() {
 }
 
 #[test]
+fn an_epoch_average_exports_the_mean_of_the_last_epochs_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    let extra = ["--epochs", "3", "--keep-epochs", "--set", "epoch_average=2"];
+    let out = train(&model, &[&extra[..], &["--set", "hidden=32"]].concat());
+    assert!(out.status.success(), "{}", printed(&out));
+    assert!(
+        printed(&out).contains("exported the mean of epochs 2–3: validation accuracy"),
+        "{}",
+        printed(&out)
+    );
+    let weights = |name: &str| {
+        let bytes = std::fs::read(dir.path().join(name)).unwrap();
+        Model::from_bytes(&bytes).unwrap().weights().clone()
+    };
+    let (two, three) = (
+        weights("m.epoch2.safetensors"),
+        weights("m.epoch3.safetensors"),
+    );
+    // Each weight the mean of the two epochs' (computed here in f64, rounded once).
+    let mean = |a: &[f32], b: &[f32]| -> Vec<f32> {
+        a.iter()
+            .zip(b)
+            .map(|(&x, &y)| ((f64::from(x) + f64::from(y)) / 2.0) as f32)
+            .collect()
+    };
+    let exported = weights("m.safetensors");
+    assert_ne!(two.weight_ih, three.weight_ih);
+    assert_eq!(exported.weight_ih, mean(&two.weight_ih, &three.weight_ih));
+    assert_eq!(exported.weight_hh, mean(&two.weight_hh, &three.weight_hh));
+    assert_eq!(exported.bias_ih, mean(&two.bias_ih, &three.bias_ih));
+    assert_eq!(
+        exported.output_weight,
+        mean(&two.output_weight, &three.output_weight)
+    );
+    assert_eq!(
+        exported.output_bias,
+        mean(&two.output_bias, &three.output_bias)
+    );
+    let info = mouthpiece(&["info", "-m", arg(&model)]);
+    assert!(
+        printed(&info).contains("; exported: the mean of epochs 2–3 (validation accuracy"),
+        "{}",
+        printed(&info)
+    );
+}
+
+#[test]
 fn keep_epochs_writes_every_epochs_model_and_the_best_is_the_output() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.safetensors");

@@ -254,13 +254,23 @@ fn recipe_summary(recipe: &Value) -> String {
 
 /// `22 epochs, the best epoch 14 (validation accuracy 73.1% at 100 Hz); stopped: early stopping`.
 fn training_summary(training: &Value) -> String {
-    let accuracy = training["best_validation_accuracy_100hz"]
-        .as_f64()
-        .map_or(String::new(), |a| {
+    let accuracy = |field: &str| {
+        training[field].as_f64().map_or(String::new(), |a| {
             format!(" (validation accuracy {:.1}% at 100 Hz)", 100.0 * a)
+        })
+    };
+    let exported = training
+        .get("exported_mean_of_epochs")
+        .map_or(String::new(), |epochs| {
+            format!(
+                "; exported: the mean of epochs {}{}",
+                words(epochs),
+                accuracy("mean_validation_accuracy_100hz")
+            )
         });
+    let accuracy = accuracy("best_validation_accuracy_100hz");
     format!(
-        "{} epochs, the best epoch {}{accuracy}; stopped: {}",
+        "{} epochs, the best epoch {}{accuracy}; stopped: {}{exported}",
         words(&training["epochs"]),
         words(&training["best_epoch"]),
         words(&training["stopped"]).replace('_', " ")

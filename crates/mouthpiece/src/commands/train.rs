@@ -243,6 +243,15 @@ fn print_summary(report: &TrainReport, args: &TrainArgs) {
         100.0 * report.best_val_accuracy,
         decided_mouth_class(report)
     );
+    if let Some(mean) = &report.epoch_mean {
+        println!(
+            "exported the mean of epochs {}–{}: validation accuracy {:.2}%{}",
+            mean.epochs.0,
+            mean.epochs.1,
+            100.0 * mean.val_accuracy,
+            mouth_class_words(mean.val_mouth_class)
+        );
+    }
     println!(
         "time: loading {:.1} s, training {} in this process; per epoch {:.1} s of training \
          batches ({} thread(s)) + {:.1} s of validation",
@@ -273,10 +282,15 @@ fn decided_mouth_class(report: &TrainReport) -> String {
         .iter()
         .find(|r| r.epoch == report.best_epoch)
         .and_then(|r| r.val_mouth_class)
-        .map_or(String::new(), |m| {
-            format!(
-                "; mouth class {:.2}% (the decided 24 fps tracks)",
-                100.0 * m
-            )
-        })
+        .map_or(String::new(), |m| mouth_class_words(Some(m)))
+}
+
+/// `; mouth class 76.10% (the decided 24 fps tracks)`, or nothing for a phone model.
+fn mouth_class_words(mouth_class: Option<f64>) -> String {
+    mouth_class.map_or(String::new(), |m| {
+        format!(
+            "; mouth class {:.2}% (the decided 24 fps tracks)",
+            100.0 * m
+        )
+    })
 }
