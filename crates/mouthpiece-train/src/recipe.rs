@@ -129,8 +129,8 @@ impl Recipe {
         }
     }
 
-    /// The recipe `mouthpiece train` uses unless told otherwise: the paper's features, network
-    /// shape and latency (one LSTM layer, d = 6: 123 ms) with 256 hidden units instead of 200,
+    /// The recipe `mouthpiece train` uses unless told otherwise: the paper's features and
+    /// latency (d = 6: 123 ms) with two stacked LSTM layers of 256 units instead of one of 200,
     /// Adam at 0.002 (the paper's 0.001 peaked lower and later on VCC2016), at most 30 epochs
     /// with patience 8 to fit the 10-minute budget of a 2-core machine, and every signal
     /// perturbation (speed, vocal-tract length, noise, room, telephone band; three copies per
@@ -153,10 +153,18 @@ impl Recipe {
     /// The exported model raises closed lips' probability e-fold in its decision: on the dev
     /// speakers' unheard voices that showed M on 53.5% of its frames instead of 38.4% for 0.16
     /// points of mouth class (three seeds, docs/robustness.md, "Closed lips in the decision").
+    ///
+    /// With the LibriSpeech voices one layer was the limit: a second (no latency added) gained
+    /// 1.0 of the 12-set, 0.3 of mouth class and 4 points of closed lips, and exporting the mean
+    /// of the last ten epochs' weights instead of the best epoch's another 0.5 and 0.4 (three
+    /// seeds, docs/robustness.md, "Two stacked layers"), for twice the training arithmetic and
+    /// three times the engine's time per hop.
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
             hidden: 256,
+            layers: 2,
+            epoch_average: Some(10),
             learning_rate: 0.002,
             max_epochs: 30,
             patience: 8,
@@ -170,15 +178,17 @@ impl Recipe {
         }
     }
 
-    /// The offline model for files (`sync`, `rhubarb`): the default recipe with a second,
-    /// backward LSTM and no temporal shift (the backward direction sees the future), trained on
-    /// 500 ms pieces so that each piece's backward pass has some future to read. The auxiliary
-    /// phone loss is kept: it added 0.5 points of mouth class and 0.4 of the 12-set (seed 1,
-    /// docs/robustness.md).
+    /// The offline model for files (`sync`, `rhubarb`): the default recipe with one layer, a
+    /// second, backward LSTM and no temporal shift (the backward direction sees the future),
+    /// trained on 500 ms pieces so that each piece's backward pass has some future to read, the
+    /// best epoch exported (as measured). The auxiliary phone loss is kept: it added 0.5 points
+    /// of mouth class and 0.4 of the 12-set (seed 1, docs/robustness.md).
     pub fn offline() -> Self {
         Recipe {
             name: "offline".into(),
             shift: 0,
+            layers: 1,
+            epoch_average: None,
             bidirectional: true,
             chunk_steps: Some(50),
             ..Recipe::default_recipe()
@@ -298,9 +308,12 @@ mod tests {
     }
 
     #[test]
-    fn default_recipe_keeps_the_papers_latency_with_a_wider_layer() {
+    fn default_recipe_keeps_the_papers_latency_with_two_wider_layers() {
         let d = Recipe::default_recipe();
         assert_eq!((d.hidden, d.shift), (256, Recipe::paper().shift));
+        assert_eq!((d.layers, d.epoch_average), (2, Some(10)));
+        let o = Recipe::offline();
+        assert_eq!((o.layers, o.epoch_average, o.hidden), (1, None, 256));
         assert_eq!((d.label_smoothing, d.mouth_class_loss), (0.0, 0.0));
         assert_eq!((d.phone_loss, Recipe::offline().phone_loss), (0.5, 0.5));
         assert_eq!((d.distill, Recipe::paper().distill), (0.5, 0.0));
@@ -316,10 +329,10 @@ mod tests {
         }
         let err = with(2, Recipe::offline()).unwrap_err().to_string();
         assert!(err.contains("bidirectional"), "{err}");
-        let mut json = serde_json::to_value(Recipe::default_recipe()).unwrap();
+        let mut json = serde_json::to_value(Recipe::offline()).unwrap();
         json.as_object_mut().unwrap().remove("layers").unwrap();
         let read: Recipe = serde_json::from_value(json).unwrap();
-        assert_eq!(read, Recipe::default_recipe());
+        assert_eq!(read, Recipe::offline());
     }
 
     #[test]
