@@ -182,8 +182,9 @@ fn perturbed_features(
     Ok(warped_features_with_tail(&samples, &opts.features, warp)?)
 }
 
-/// The copy's utterance: its features, and the original's labels (and phones) moved by the
-/// speed change.
+/// The copy's utterance: its features, and the original's labels, phones and soft targets (if
+/// the teachers labelled the original first: `Recipe::teach_from_clean`) moved by the speed
+/// change.
 fn copy_of(
     original: &Utterance,
     j: usize,
@@ -193,25 +194,31 @@ fn copy_of(
 ) -> Utterance {
     let steps = features.len() / dim - crate::dataset::TAIL_FRAMES;
     let factor = draw.speed_factor();
-    let moved = |labels: &[u8]| -> Vec<u8> {
-        let Some(last) = labels.len().checked_sub(1) else {
-            return Vec::new();
-        };
-        (0..steps)
-            .map(|s| labels[(((s as f64 + 0.5) * factor) as usize).min(last)])
-            .collect()
-    };
+    let soft_width = original.soft.len() / original.steps().max(1);
     Utterance {
         name: format!("{} ({})", original.name, draw.id()),
         speaker: original.speaker.clone(),
         source: j,
         features,
-        labels: moved(&original.labels),
-        phones: moved(&original.phones),
-        // The teachers label each copy as they hear it, after the copies are made.
-        soft: Vec::new(),
+        labels: moved_rows(&original.labels, 1, steps, factor),
+        phones: moved_rows(&original.phones, 1, steps, factor),
+        soft: moved_rows(&original.soft, soft_width, steps, factor),
         taught_only: original.taught_only,
     }
+}
+
+/// `steps` rows of `width` values for a copy `factor` times faster than `rows`: copy step s
+/// shows original step ⌊(s + ½)·factor⌋ (the last one past the end). Empty `rows` stay empty.
+fn moved_rows<T: Copy>(rows: &[T], width: usize, steps: usize, factor: f64) -> Vec<T> {
+    let Some(last) = (rows.len() / width.max(1)).checked_sub(1) else {
+        return Vec::new();
+    };
+    (0..steps)
+        .flat_map(|s| {
+            let from = (((s as f64 + 0.5) * factor) as usize).min(last);
+            rows[from * width..(from + 1) * width].iter().copied()
+        })
+        .collect()
 }
 
 /// The segments of one utterance per source — the recording or one of its copies, chosen by
@@ -312,13 +319,28 @@ mod tests {
             seed: 0,
         };
         let features = vec![0.0; 8 + crate::dataset::TAIL_FRAMES];
-        let copy = copy_of(&original, 0, &draw, features, 1);
+        let copy = copy_of(&original, 0, &draw, features.clone(), 1);
         assert_eq!(copy.labels, [0, 1, 3, 4, 5, 6, 8, 9]);
         assert_eq!(
             copy.phones,
             [20, 21, 23, 24, 25, 26, 28, 29],
             "the phones move alike"
         );
+        assert!(
+            copy.soft.is_empty(),
+            "the teachers label it as they hear it"
+        );
+        // Soft targets of the original (two values a step) move row by row.
+        let taught = Utterance {
+            soft: (0..20).map(|v| v as f32).collect(),
+            ..original
+        };
+        let copy = copy_of(&taught, 0, &draw, features, 1);
+        let rows: Vec<f32> = [0, 1, 3, 4, 5, 6, 8, 9]
+            .iter()
+            .flat_map(|&r| [2.0 * r as f32, 2.0 * r as f32 + 1.0])
+            .collect();
+        assert_eq!(copy.soft, rows);
         assert_eq!(copy.source, 0);
         assert!(copy.name.starts_with("a (speed 1.25"));
     }

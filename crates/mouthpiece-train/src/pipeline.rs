@@ -398,15 +398,7 @@ fn prepare_data(
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(cores).build()?;
     let (mut train, train_summary, mut val, val_summary) =
-        load_data(job, features, &pool, observer)?;
-    if teachers.count() > 0 {
-        pool.install(|| teachers.label(&mut train));
-        observer.info(&format!(
-            "soft targets: {} teacher model(s) labelled the {} training recordings and copies",
-            teachers.count(),
-            train.utterances.len()
-        ));
-    }
+        load_data(job, features, teachers, &pool, observer)?;
     let norm = match init {
         Some(m) => NormStats {
             mean: m.norm_mean().to_vec(),
@@ -481,10 +473,12 @@ fn initial_state(
     Ok(TrainState::new(network, norm, recipe))
 }
 
-/// Scans and loads the training and validation data, reporting both and every rejected file.
+/// Scans and loads the training and validation data, reporting both and every rejected file,
+/// with the perturbed copies and the teachers' soft targets.
 fn load_data(
     job: &TrainJob,
     features: &FeatureConfig,
+    teachers: &Teachers,
     pool: &rayon::ThreadPool,
     observer: &mut dyn Observer,
 ) -> Result<(Dataset, DataSummary, Dataset, DataSummary)> {
@@ -506,6 +500,12 @@ fn load_data(
     };
     let (mut train_set, train_summary) = pool.install(|| load_corpus(&train_corpus, &opts));
     let (val_set, val_summary) = pool.install(|| load_corpus(&val_corpus, &opts));
+    // Taught from the clean recordings, the copies take their originals' soft targets.
+    let taught = teachers.count() > 0;
+    let teach_first = taught && job.recipe.teach_from_clean;
+    if teach_first {
+        pool.install(|| teachers.label(&mut train_set));
+    }
     if let Some(spec) = &job.recipe.augment {
         let copies =
             pool.install(|| add_copies(&mut train_set, &train_corpus, &opts, spec, job.seed))?;
@@ -513,6 +513,20 @@ fn load_data(
             "augmentation: {} perturbed copies ({} from the feature cache); each epoch trains \
              on one version of every recording",
             copies.added, copies.cache_hits
+        ));
+    }
+    if taught && !teach_first {
+        pool.install(|| teachers.label(&mut train_set));
+    }
+    if taught {
+        observer.info(&format!(
+            "soft targets: {} teacher model(s) labelled the {} training recordings{}",
+            teachers.count(),
+            train_set.utterances.len(),
+            match teach_first {
+                true => " (each copy as its clean recording)",
+                false => " and copies",
+            }
         ));
     }
     for (what, summary) in [("training", &train_summary), ("validation", &val_summary)] {

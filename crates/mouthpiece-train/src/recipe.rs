@@ -78,6 +78,12 @@ pub struct Recipe {
     /// rest is the reference's. Unused without a teacher (0: none with one either, the paper).
     #[serde(default)]
     pub distill: f32,
+    /// The teachers' probabilities for a perturbed copy are those they give its clean recording,
+    /// moved by the copy's speed change as its labels are, rather than those of the copy as they
+    /// hear it: the student learns to hear through the room and the noise what the teacher hears
+    /// without them (false: each copy as the teachers hear it).
+    #[serde(default)]
+    pub teach_from_clean: bool,
     /// The closed-lips bias a viseme model is exported with: added to M's log-probability in
     /// the engine's decision ([`mouthpiece_core::decision::Decision`]), not to the weights, so
     /// the probabilities it reports, teaches and is fine-tuned from stay the network's (0: the
@@ -125,6 +131,7 @@ impl Recipe {
             prior_matching: false,
             phone_loss: 0.0,
             distill: 0.0,
+            teach_from_clean: false,
             closed_lips_bias: 0.0,
         }
     }

@@ -489,3 +489,28 @@ fn unlabelled_audio_learns_from_the_teachers_alone() {
     twice.unlabelled = vec![unlabelled.clone(), unlabelled.clone()];
     refused(&twice, "both named");
 }
+
+#[test]
+fn teaching_from_the_clean_recordings_changes_the_copies_targets_alone() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    train(&fx.job("teacher", 1));
+    let taught = |name: &str, augment: &str, clean: bool| {
+        let mut job = fx.job(name, 1);
+        (job.teachers, job.recipe.distill) = (vec![fx.model_path("teacher")], 0.5);
+        job.recipe.augment = mouthpiece_perturb::AugmentSpec::parse(augment).unwrap();
+        job.recipe.teach_from_clean = clean;
+        Model::from_bytes(&train(&job).1).unwrap().weights().clone()
+    };
+    assert_eq!(
+        taught("as-heard", "none", false),
+        taught("clean", "none", true),
+        "without copies the teachers hear the same recordings"
+    );
+    let copies = "speed,noise,reverb,copies=2";
+    assert_ne!(
+        taught("copies-as-heard", copies, false),
+        taught("copies-clean", copies, true)
+    );
+}
