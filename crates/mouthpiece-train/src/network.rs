@@ -16,7 +16,7 @@
 //! makes candle's backward pass O(T²), as it pads each step's gradient to the full tensor.)
 
 use candle_core::{DType, Device, Result, Tensor, Var, D};
-use mouthpiece_core::model::{DirectionWeights, LstmWeights, MAX_LAYERS};
+use mouthpiece_core::model::{layers_problem, DirectionWeights, LstmWeights, MAX_LAYERS};
 
 use crate::recurrence::Recurrence;
 use crate::rng::Rng;
@@ -81,10 +81,8 @@ impl Network {
         layers: usize,
         rng: &mut Rng,
     ) -> Result<Self> {
-        if layers == 0 || layers > MAX_LAYERS || (bidirectional && layers > 1) {
-            candle_core::bail!(
-                "{layers} layers: 1 to {MAX_LAYERS}, and 1 for a bidirectional network"
-            );
+        if let Some(why) = layers_problem(layers, bidirectional) {
+            candle_core::bail!("{why}");
         }
         let directions = 1 + usize::from(bidirectional);
         let mut draw = |n: usize, fan_in: usize| -> Vec<f32> {

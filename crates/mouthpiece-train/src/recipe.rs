@@ -1,7 +1,7 @@
 //! Named training recipes: every hyper-parameter of a run, recorded in the model's provenance.
 
 use crate::error::TrainError;
-use mouthpiece_core::model::{closed_lips_bias_in_range, MAX_CLOSED_LIPS_BIAS, MAX_LAYERS};
+use mouthpiece_core::model::{closed_lips_bias_in_range, layers_problem, MAX_CLOSED_LIPS_BIAS};
 use mouthpiece_perturb::AugmentSpec;
 use serde::{Deserialize, Serialize};
 
@@ -236,11 +236,8 @@ impl Recipe {
         if self.hidden == 0 || self.batch_size == 0 || self.max_epochs == 0 {
             return fail("hidden, batch_size and max_epochs must be positive");
         }
-        if !(1..=MAX_LAYERS).contains(&self.layers) {
-            return fail(&format!("layers must be 1 to {MAX_LAYERS}"));
-        }
-        if self.bidirectional && self.layers > 1 {
-            return fail("a bidirectional (offline) network has one layer");
+        if let Some(why) = layers_problem(self.layers, self.bidirectional) {
+            return fail(&why);
         }
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
             return fail("learning_rate must be positive");
@@ -300,6 +297,7 @@ impl Recipe {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use mouthpiece_core::model::MAX_LAYERS;
 
     #[test]
     fn paper_recipe_is_the_papers() {
@@ -332,7 +330,10 @@ mod tests {
         assert!(with(2, Recipe::default_recipe()).is_ok());
         for bad in [0, MAX_LAYERS + 1] {
             let err = with(bad, Recipe::default_recipe()).unwrap_err().to_string();
-            assert!(err.contains("layers must be 1 to"), "{err}");
+            assert!(
+                err.contains(&format!("layers {bad} is not within 1 to")),
+                "{err}"
+            );
         }
         let err = with(2, Recipe::offline()).unwrap_err().to_string();
         assert!(err.contains("bidirectional"), "{err}");

@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use super::{
-    closed_lips_bias_in_range, DirectionWeights, LstmWeights, Model, ModelMetadata, ModelOutputs,
-    MAX_CLOSED_LIPS_BIAS, MAX_LAYERS, MODEL_FORMAT, MODEL_FORMAT_VERSION,
+    closed_lips_bias_in_range, layers_problem, DirectionWeights, LstmWeights, Model, ModelMetadata,
+    ModelOutputs, MAX_CLOSED_LIPS_BIAS, MODEL_FORMAT, MODEL_FORMAT_VERSION,
 };
 
 const METADATA_KEY: &str = "mouthpiece";
@@ -227,22 +227,13 @@ fn tensor_names(prefix: &str, suffix: &str) -> [String; 4] {
     ["weight_ih", "weight_hh", "bias_ih", "bias_hh"].map(|t| format!("{prefix}.{t}{suffix}"))
 }
 
-/// The layer count is one the engine runs: 1 to [`MAX_LAYERS`], and 1 if bidirectional.
+/// The layer count is one the engine runs ([`layers_problem`]).
 /// Checked before any tensor is read, so a file cannot ask for a million layers.
 fn check_layers(m: &ModelMetadata) -> Result<(), ModelError> {
-    if !(1..=MAX_LAYERS).contains(&m.layers) {
-        return Err(ModelError::Inconsistent(format!(
-            "layers {} is not within 1 to {MAX_LAYERS}",
-            m.layers
-        )));
+    match layers_problem(m.layers, m.bidirectional) {
+        Some(why) => Err(ModelError::Inconsistent(why)),
+        None => Ok(()),
     }
-    if m.bidirectional && m.layers > 1 {
-        return Err(ModelError::Inconsistent(format!(
-            "a bidirectional model has one layer, the metadata says {}",
-            m.layers
-        )));
-    }
-    Ok(())
 }
 
 /// Whether `bias` may be the closed-lips bias of the model `m` describes.
@@ -345,6 +336,7 @@ fn read_tensor(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::MAX_LAYERS;
 
     fn with_tensor(model: &Model, name: &str, data: Vec<f32>, shape: Vec<usize>) -> Vec<u8> {
         let original = model.to_bytes();

@@ -45,6 +45,17 @@ pub const MODEL_FORMAT_VERSION: u32 = 1;
 /// The most stacked layers a model may have ([`ModelMetadata::layers`]).
 pub const MAX_LAYERS: usize = 4;
 
+/// Why the engine cannot run `layers` stacked layers, if it cannot: it runs 1 to
+/// [`MAX_LAYERS`], and a bidirectional (offline) model has one. The model file, the training
+/// recipe and the trainer's network all ask this.
+pub fn layers_problem(layers: usize, bidirectional: bool) -> Option<String> {
+    if !(1..=MAX_LAYERS).contains(&layers) {
+        return Some(format!("layers {layers} is not within 1 to {MAX_LAYERS}"));
+    }
+    (bidirectional && layers > 1)
+        .then(|| format!("a bidirectional model has one layer, not {layers}"))
+}
+
 /// The largest [`ModelMetadata::closed_lips_bias`] a model may carry: e^5 ≈ 150 times M's
 /// probability already shows closed lips almost wherever the model gives them a few percent.
 pub const MAX_CLOSED_LIPS_BIAS: f32 = 5.0;
