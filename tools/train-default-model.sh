@@ -12,7 +12,7 @@
 # names it when that run's OUT= moved it), step 3 from models/offline.safetensors.
 # Both learn from 261 LibriSpeech voices nobody labelled too, read by the phone models
 # (`mouthpiece label`): step 1 by the train-split phone models of seeds 1 and 2 (run
-# `tools/train-phone-model.sh` first; PHONES= names their folder), step 3 by the built-in one.
+# `tools/train-phone-model.sh` first; PHONES= names their folder), step 3 by the built-in ones.
 # Needs ../shared (VCC2016, research licence: the corpus stays out of the repository;
 # librispeech-voices, CC BY 4.0: the models' metadata credit it).
 set -euo pipefail
