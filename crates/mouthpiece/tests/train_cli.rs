@@ -169,8 +169,16 @@ fn stacked_layers_train_stream_and_say_so_at_the_same_latency() {
 fn an_epoch_average_exports_the_mean_of_the_last_epochs_models() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.safetensors");
-    let extra = ["--epochs", "3", "--keep-epochs", "--set", "epoch_average=2"];
-    let out = train(&model, &[&extra[..], &["--set", "hidden=32"]].concat());
+    let extra = [
+        "--epochs",
+        "3",
+        "--keep-epochs",
+        "--set",
+        "epoch_average=2",
+        "--set",
+        "hidden=32",
+    ];
+    let out = train(&model, &extra);
     assert!(out.status.success(), "{}", printed(&out));
     assert!(
         printed(&out).contains("exported the mean of epochs 2–3: validation accuracy"),

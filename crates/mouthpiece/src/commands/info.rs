@@ -254,7 +254,7 @@ fn recipe_summary(recipe: &Value) -> String {
 
 /// `22 epochs, the best epoch 14 (validation accuracy 73.1% at 100 Hz); stopped: early stopping`.
 fn training_summary(training: &Value) -> String {
-    let accuracy = |field: &str| {
+    let accuracy_of = |field: &str| {
         training[field].as_f64().map_or(String::new(), |a| {
             format!(" (validation accuracy {:.1}% at 100 Hz)", 100.0 * a)
         })
@@ -265,10 +265,10 @@ fn training_summary(training: &Value) -> String {
             format!(
                 "; exported: the mean of epochs {}{}",
                 words(epochs),
-                accuracy("mean_validation_accuracy_100hz")
+                accuracy_of("mean_validation_accuracy_100hz")
             )
         });
-    let accuracy = accuracy("best_validation_accuracy_100hz");
+    let accuracy = accuracy_of("best_validation_accuracy_100hz");
     format!(
         "{} epochs, the best epoch {}{accuracy}; stopped: {}{exported}",
         words(&training["epochs"]),
