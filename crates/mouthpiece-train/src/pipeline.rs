@@ -112,13 +112,20 @@ pub struct TrainReport {
     pub model: Model,
 }
 
-/// Prepares this process for training: sets the number of threads candle's matrix products use
-/// (gemm on the global rayon pool) and keeps freed memory for reuse (see `keep_freed_memory` in
-/// this module). Call it once, before any other thread is started, since it sets
-/// `RAYON_NUM_THREADS`, which candle reads on every product.
+/// Prepares this process for training: sets the number of threads candle's matrix products and
+/// the LSTM recurrence use (gemm on the global rayon pool; [`crate::recurrence`]'s workers),
+/// keeps candle's element-wise operations on one thread, and keeps freed memory for reuse (see
+/// `keep_freed_memory` in this module). Call it once, before any other thread is started, since
+/// it sets `RAYON_NUM_THREADS`, which candle reads on every product.
+///
+/// Element-wise operations on one thread: candle's pool for them spins its workers for a while
+/// after each of the hundreds of operations per batch, on the cores the recurrence's workers
+/// need (an epoch took a fifth longer with it), and at these sizes they gain nothing from
+/// threads.
 pub fn configure_process(threads: usize) {
     let threads = threads.max(1);
     std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
+    std::env::set_var("CANDLE_NUM_THREADS", "1");
     // Fails only when the pool already exists (then its size stays).
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

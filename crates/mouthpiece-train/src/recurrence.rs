@@ -6,17 +6,29 @@
 //! product `h·W_hhᵀ` forward and one `δ·W_hh` backward on preallocated buffers, and the weight
 //! gradient is a single large product over all steps, which gemm runs far more efficiently.
 //!
+//! The steps are shared by the training's threads, each owning a range of the units: its columns
+//! of every gate and state, one product per gate block, and a barrier per step. Splitting each
+//! small per-step product inside gemm instead gained nothing (the threads met after every
+//! operation, with far less work in between).
+//!
 //! Inputs: the pre-activations of the input and bias, `[T·B, 4H]` (computed outside by one
 //! product over all steps, so candle's autograd handles `W_ih` and the bias), and `W_hh`
 //! `[4H, H]`; output: the hidden states `[T·B, H]`, row t·B + b. Gates are i, f, g, o (PyTorch).
 //! `network::tests` hold it to candle's autograd of the same equations.
 
-use std::sync::Mutex;
+use std::ops::Range;
+use std::sync::{Barrier, Mutex};
 
 use candle_core::{CpuStorage, CustomOp2, Device, Layout, Result, Shape, Tensor};
 use gemm::Parallelism;
 // The engine's own activations, so training and inference round the same way.
 use mouthpiece_core::model::lstm::{sigmoid, tanh};
+
+/// Fewest units a worker takes. gemm sums the inner dimension in the same blocks for every
+/// product wider than 64 columns (narrower ones take another path with other blocks), so with
+/// more than 64 units per worker each element is summed in the same order whichever worker
+/// makes it: every worker count gives the same bits.
+const MIN_UNITS_PER_WORKER: usize = 65;
 
 /// The recurrence of one batch; remembers the forward pass's gates and cells for `bwd`.
 pub struct Recurrence {
@@ -24,6 +36,8 @@ pub struct Recurrence {
     hidden: usize,
     /// Whether to keep the activations for a backward pass (not needed for validation).
     keep: bool,
+    /// Threads that share each step, each owning a contiguous range of the units.
+    workers: usize,
     saved: Mutex<Option<Activations>>,
 }
 
@@ -38,12 +52,20 @@ struct Activations {
 }
 
 impl Recurrence {
-    /// The recurrence for batches of `batch` sequences of an LSTM with `hidden` units.
+    /// The recurrence for batches of `batch` sequences of an LSTM with `hidden` units, its steps
+    /// shared by candle's thread count.
     pub fn new(batch: usize, hidden: usize, keep: bool) -> Self {
+        Self::with_workers(batch, hidden, keep, candle_core::utils::get_num_threads())
+    }
+
+    /// [`Recurrence::new`] on `workers` threads, as many as have [`MIN_UNITS_PER_WORKER`]
+    /// units each (at least one).
+    pub fn with_workers(batch: usize, hidden: usize, keep: bool, workers: usize) -> Self {
         Recurrence {
             batch,
             hidden,
             keep,
+            workers: workers.clamp(1, (hidden / MIN_UNITS_PER_WORKER).max(1)),
             saved: Mutex::new(None),
         }
     }
@@ -52,36 +74,45 @@ impl Recurrence {
     fn run(&self, pre: &[f32], w_hh: &[f32]) -> Activations {
         let (b, h) = (self.batch, self.hidden);
         let rows = pre.len() / (4 * h);
-        let mut gates = pre.to_vec();
-        let mut cells = vec![0.0f32; rows * h];
-        let mut hidden = vec![0.0f32; rows * h];
-        for t in 0..rows / b {
-            let (g0, g1) = (t * b * 4 * h, (t + 1) * b * 4 * h);
-            if t > 0 {
-                let prev = &hidden[(t - 1) * b * h..t * b * h];
-                // gates_t += h_{t−1} · W_hhᵀ
-                matmul(
-                    &mut gates[g0..g1],
-                    true,
-                    View::rows(prev, b, h),
-                    View::transposed(w_hh, h, 4 * h),
-                );
+        let mut act = Activations {
+            gates: pre.to_vec(),
+            cells: vec![0.0f32; rows * h],
+            hidden: vec![0.0f32; rows * h],
+        };
+        let gates = Shared::new(&mut act.gates, 4 * h);
+        let cells = Shared::new(&mut act.cells, h);
+        let hidden = Shared::new(&mut act.hidden, h);
+        self.on_workers(|units, barrier| {
+            for t in 0..rows / b {
+                let step = t * b..(t + 1) * b;
+                if t > 0 {
+                    // Every worker's h_{t−1} is written.
+                    barrier.wait();
+                    // gates_t += h_{t−1} · W_hhᵀ, this worker's four gate blocks.
+                    let prev = hidden.rows(t - 1, b);
+                    for q in 0..4 {
+                        let first = q * h + units.start;
+                        let rhs = View::strided(&w_hh[first * h..], h, units.len(), 1, h);
+                        gates.product_into(step.clone(), first, true, prev, rhs);
+                    }
+                }
+                for row in step {
+                    // SAFETY: this worker alone touches these units' columns of these rows, and
+                    // step t − 1's cells, its own, were written by it.
+                    unsafe {
+                        let [i, f, g, o] = gates.gate_blocks(row, h, &units);
+                        let c_prev = (t > 0).then(|| &*cells.cols(row - b, &units));
+                        activate_row(
+                            [i, f, g, o],
+                            c_prev,
+                            cells.cols(row, &units),
+                            hidden.cols(row, &units),
+                        );
+                    }
+                }
             }
-            let (done, rest) = cells.split_at_mut(t * b * h);
-            let prev_cells = (t > 0).then(|| &done[(t - 1) * b * h..]);
-            activate(
-                &mut gates[g0..g1],
-                prev_cells,
-                &mut rest[..b * h],
-                &mut hidden[t * b * h..(t + 1) * b * h],
-                h,
-            );
-        }
-        Activations {
-            gates,
-            cells,
-            hidden,
-        }
+        });
+        act
     }
 
     /// Backpropagation through time: gradients of the pre-activations and of `W_hh`.
@@ -92,101 +123,189 @@ impl Recurrence {
         let mut d_gates = vec![0.0f32; rows * 4 * h];
         let mut dh_next = vec![0.0f32; b * h];
         let mut dc_next = vec![0.0f32; b * h];
-        for t in (0..steps).rev() {
-            let cells = &act.cells[t * b * h..(t + 1) * b * h];
-            let prev_cells = (t > 0).then(|| &act.cells[(t - 1) * b * h..t * b * h]);
-            let gates = &act.gates[t * b * 4 * h..(t + 1) * b * 4 * h];
-            let grad = &grad_out[t * b * h..(t + 1) * b * h];
-            let dg = &mut d_gates[t * b * 4 * h..(t + 1) * b * 4 * h];
-            gate_gradients(
-                gates,
-                cells,
-                prev_cells,
-                grad,
-                &dh_next,
-                &mut dc_next,
-                dg,
-                h,
-            );
-            if t > 0 {
-                // δh_{t−1} = δgates_t · W_hh
-                matmul(
-                    &mut dh_next,
-                    false,
-                    View::rows(dg, b, 4 * h),
-                    View::rows(w_hh, 4 * h, h),
-                );
+        let d_gates_shared = Shared::new(&mut d_gates, 4 * h);
+        let dh = Shared::new(&mut dh_next, h);
+        let dc = Shared::new(&mut dc_next, h);
+        self.on_workers(|units, barrier| {
+            for t in (0..steps).rev() {
+                for r in 0..b {
+                    let row = t * b + r;
+                    let g = &act.gates[row * 4 * h..(row + 1) * 4 * h];
+                    let gate = |q: usize| &g[q * h + units.start..q * h + units.end];
+                    // SAFETY: this worker alone touches these units' columns; the other workers
+                    // read step t's gate gradients only after the barrier below.
+                    unsafe {
+                        gate_gradients_row(
+                            [gate(0), gate(1), gate(2), gate(3)],
+                            own(&act.cells, h, row, &units),
+                            (t > 0).then(|| own(&act.cells, h, row - b, &units)),
+                            own(grad_out, h, row, &units),
+                            dh.cols(r, &units),
+                            dc.cols(r, &units),
+                            d_gates_shared.gate_blocks(row, h, &units),
+                        );
+                    }
+                }
+                if t > 0 {
+                    // Every worker's δgates_t is written.
+                    barrier.wait();
+                    // δh_{t−1} = δgates_t · W_hh, this worker's units.
+                    let lhs = d_gates_shared.rows(t, b);
+                    let rhs = View::strided(&w_hh[units.start..], 4 * h, units.len(), h, 1);
+                    dh.product_into(0..b, units.start, false, lhs, rhs);
+                }
             }
-        }
+        });
         // δW_hh = Σ_t δgates_tᵀ · h_{t−1}: one product over steps 1..T (h_{−1} = 0).
         let mut d_whh = vec![0.0f32; 4 * h * h];
         if steps > 1 {
             let k = (steps - 1) * b;
             let lhs = View::transposed(&d_gates[b * 4 * h..], 4 * h, k);
-            matmul(
-                &mut d_whh,
-                false,
-                lhs,
-                View::rows(&act.hidden[..k * h], k, h),
-            );
+            matmul(&mut d_whh, lhs, View::rows(&act.hidden[..k * h], k, h));
         }
         (d_gates, d_whh)
     }
+
+    /// Runs `work` on each of the workers with its range of units; they meet at the barrier
+    /// once per step.
+    fn on_workers(&self, work: impl Fn(Range<usize>, &Barrier) + Sync) {
+        let (n, h) = (self.workers, self.hidden);
+        let units = |w: usize| w * h / n..(w + 1) * h / n;
+        let barrier = Barrier::new(n);
+        std::thread::scope(|scope| {
+            for w in 1..n {
+                let (work, barrier) = (&work, &barrier);
+                scope.spawn(move || work(units(w), barrier));
+            }
+            work(units(0), &barrier);
+        });
+    }
 }
 
-/// Applies the gate nonlinearities in place and updates the cell and hidden states of one step.
-fn activate(
-    gates: &mut [f32],
-    prev_cells: Option<&[f32]>,
-    cells: &mut [f32],
-    hidden: &mut [f32],
-    h: usize,
-) {
-    for (row, g) in gates.chunks_exact_mut(4 * h).enumerate() {
-        for j in 0..h {
-            let (i, f) = (sigmoid(g[j]), sigmoid(g[h + j]));
-            let (c_hat, o) = (tanh(g[2 * h + j]), sigmoid(g[3 * h + j]));
-            (g[j], g[h + j], g[2 * h + j], g[3 * h + j]) = (i, f, c_hat, o);
-            let c_prev = prev_cells.map_or(0.0, |p| p[row * h + j]);
-            let c = f * c_prev + i * c_hat;
-            cells[row * h + j] = c;
-            hidden[row * h + j] = o * tanh(c);
+/// The columns `units` of row `row` of the row-major `[rows, width]` matrix in `data`.
+fn own<'a>(data: &'a [f32], width: usize, row: usize, units: &Range<usize>) -> &'a [f32] {
+    &data[row * width + units.start..row * width + units.end]
+}
+
+/// A row-major `[rows, width]` buffer that the workers of one recurrence write in disjoint
+/// columns (their own units) while reading whole rows that the barrier has ordered before.
+#[derive(Clone, Copy)]
+struct Shared {
+    ptr: *mut f32,
+    len: usize,
+    width: usize,
+}
+
+// SAFETY: the workers write disjoint columns and read only rows completed before a barrier.
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
+impl Shared {
+    fn new(data: &mut [f32], width: usize) -> Self {
+        Shared {
+            ptr: data.as_mut_ptr(),
+            len: data.len(),
+            width,
+        }
+    }
+
+    /// Rows `[t·b, (t + 1)·b)` to read, as a matrix.
+    fn rows(&self, t: usize, b: usize) -> View<'_> {
+        let range = t * b * self.width..(t + 1) * b * self.width;
+        assert!(range.end <= self.len, "rows in bounds");
+        // SAFETY: in bounds; no worker writes these rows until every worker has passed the
+        // next barrier.
+        let data = unsafe { std::slice::from_raw_parts(self.ptr.add(range.start), range.len()) };
+        View::rows(data, b, self.width)
+    }
+
+    /// The columns `units` of row `row`.
+    ///
+    /// # Safety
+    /// No other reference to these elements may be alive while the slice is, and the buffer
+    /// must outlive it.
+    unsafe fn cols<'a>(self, row: usize, units: &Range<usize>) -> &'a mut [f32] {
+        let start = row * self.width + units.start;
+        assert!(row * self.width + units.end <= self.len && units.end <= self.width);
+        std::slice::from_raw_parts_mut(self.ptr.add(start), units.len())
+    }
+
+    /// The four gate blocks' columns `units` of row `row` of a `[rows, 4H]` buffer.
+    ///
+    /// # Safety
+    /// As [`Shared::cols`].
+    unsafe fn gate_blocks<'a>(
+        self,
+        row: usize,
+        h: usize,
+        units: &Range<usize>,
+    ) -> [&'a mut [f32]; 4] {
+        [0, 1, 2, 3].map(|q| self.cols(row, &(q * h + units.start..q * h + units.end)))
+    }
+
+    /// `self[rows, col..col + rhs.cols] (+)= lhs · rhs`, one thread: the columns must be the
+    /// calling worker's own.
+    fn product_into(&self, rows: Range<usize>, col: usize, accumulate: bool, lhs: View, rhs: View) {
+        assert_eq!((lhs.rows, rhs.rows), (rows.len(), lhs.cols), "shapes");
+        assert!(
+            col + rhs.cols <= self.width && rows.end * self.width <= self.len,
+            "in bounds"
+        );
+        // SAFETY: the destination is in bounds (above) and these columns are the worker's.
+        unsafe {
+            gemm_into(
+                self.ptr.add(rows.start * self.width + col),
+                self.width,
+                accumulate,
+                lhs,
+                rhs,
+                Parallelism::None,
+            )
         }
     }
 }
 
-/// One step of the backward pass through the gates: δh is the output gradient `grad` plus `dh`
-/// (from the next step), δc arrives in `dc`; writes the pre-activation gradients and leaves
-/// δc_{t−1} in `dc`. The caller then overwrites `dh` with δh_{t−1}.
-#[allow(clippy::too_many_arguments)]
-fn gate_gradients(
-    gates: &[f32],
+/// Applies the gate nonlinearities in place and updates the cell and hidden states of one row's
+/// units.
+fn activate_row(
+    [i_gate, f_gate, g_gate, o_gate]: [&mut [f32]; 4],
+    prev_cells: Option<&[f32]>,
+    cells: &mut [f32],
+    hidden: &mut [f32],
+) {
+    for j in 0..cells.len() {
+        let (i, f) = (sigmoid(i_gate[j]), sigmoid(f_gate[j]));
+        let (c_hat, o) = (tanh(g_gate[j]), sigmoid(o_gate[j]));
+        (i_gate[j], f_gate[j], g_gate[j], o_gate[j]) = (i, f, c_hat, o);
+        let c = f * prev_cells.map_or(0.0, |p| p[j]) + i * c_hat;
+        cells[j] = c;
+        hidden[j] = o * tanh(c);
+    }
+}
+
+/// One step of the backward pass through one row's gates: δh is the output gradient `grad`
+/// plus `dh` (from the next step), δc arrives in `dc`; writes the pre-activation gradients and
+/// leaves δc_{t−1} in `dc`. The caller then overwrites `dh` with δh_{t−1}.
+fn gate_gradients_row(
+    [i, f, c_hat, o]: [&[f32]; 4],
     cells: &[f32],
     prev_cells: Option<&[f32]>,
     grad: &[f32],
     dh: &[f32],
     dc: &mut [f32],
-    d_gates: &mut [f32],
-    h: usize,
+    [di, df, dg, d_o]: [&mut [f32]; 4],
 ) {
-    for (row, (g, dg)) in gates
-        .chunks_exact(4 * h)
-        .zip(d_gates.chunks_exact_mut(4 * h))
-        .enumerate()
-    {
-        for j in 0..h {
-            let k = row * h + j;
-            let (i, f, c_hat, o) = (g[j], g[h + j], g[2 * h + j], g[3 * h + j]);
-            let tc = tanh(cells[k]);
-            let d_hidden = grad[k] + dh[k];
-            let d_cell = d_hidden * o * (1.0 - tc * tc) + dc[k];
-            let c_prev = prev_cells.map_or(0.0, |p| p[k]);
-            dg[j] = d_cell * c_hat * i * (1.0 - i);
-            dg[h + j] = d_cell * c_prev * f * (1.0 - f);
-            dg[2 * h + j] = d_cell * i * (1.0 - c_hat * c_hat);
-            dg[3 * h + j] = d_hidden * tc * o * (1.0 - o);
-            dc[k] = d_cell * f;
-        }
+    for j in 0..cells.len() {
+        let (i, f, c_hat, o) = (i[j], f[j], c_hat[j], o[j]);
+        let tc = tanh(cells[j]);
+        let d_hidden = grad[j] + dh[j];
+        let d_cell = d_hidden * o * (1.0 - tc * tc) + dc[j];
+        let c_prev = prev_cells.map_or(0.0, |p| p[j]);
+        di[j] = d_cell * c_hat * i * (1.0 - i);
+        df[j] = d_cell * c_prev * f * (1.0 - f);
+        dg[j] = d_cell * i * (1.0 - c_hat * c_hat);
+        d_o[j] = d_hidden * tc * o * (1.0 - o);
+        dc[j] = d_cell * f;
     }
 }
 
@@ -203,73 +322,86 @@ struct View<'a> {
 impl<'a> View<'a> {
     /// The row-major `rows × cols` matrix in `data`.
     fn rows(data: &'a [f32], rows: usize, cols: usize) -> Self {
-        View {
-            data,
-            rows,
-            cols,
-            rs: cols,
-            cs: 1,
-        }
+        Self::strided(data, rows, cols, cols, 1)
     }
 
     /// The transpose of the row-major `cols × rows` matrix in `data`.
     fn transposed(data: &'a [f32], rows: usize, cols: usize) -> Self {
+        Self::strided(data, rows, cols, 1, rows)
+    }
+
+    /// Element (r, c) at `data[r·rs + c·cs]`.
+    fn strided(data: &'a [f32], rows: usize, cols: usize, rs: usize, cs: usize) -> Self {
+        if rows > 0 && cols > 0 {
+            assert!(
+                (rows - 1) * rs + (cols - 1) * cs < data.len(),
+                "view in bounds"
+            );
+        }
         View {
             data,
             rows,
             cols,
-            rs: 1,
-            cs: rows,
+            rs,
+            cs,
         }
     }
 }
 
-/// `dst (+)= lhs · rhs` for row-major `dst` (`lhs.rows × rhs.cols`), on candle's thread count.
-fn matmul(dst: &mut [f32], accumulate: bool, lhs: View<'_>, rhs: View<'_>) {
-    let (m, k, n) = (lhs.rows, lhs.cols, rhs.cols);
-    assert_eq!(rhs.rows, k, "inner dimensions");
-    assert_eq!(dst.len(), m * n, "destination size");
-    for v in [lhs, rhs] {
-        if v.rows > 0 && v.cols > 0 {
-            assert!(
-                (v.rows - 1) * v.rs + (v.cols - 1) * v.cs < v.data.len(),
-                "view in bounds"
-            );
-        }
-    }
-    if m == 0 || n == 0 || k == 0 {
-        return;
-    }
+/// `dst = lhs · rhs` for row-major `dst` (`lhs.rows × rhs.cols`), on candle's thread count.
+fn matmul(dst: &mut [f32], lhs: View<'_>, rhs: View<'_>) {
+    assert_eq!(rhs.rows, lhs.cols, "inner dimensions");
+    assert_eq!(dst.len(), lhs.rows * rhs.cols, "destination size");
     let threads = candle_core::utils::get_num_threads();
     let parallelism = if threads > 1 {
         Parallelism::Rayon(threads)
     } else {
         Parallelism::None
     };
-    // SAFETY: the asserts above keep every element gemm reads or writes inside the slices.
-    unsafe {
-        gemm::gemm(
-            m,
-            n,
-            k,
-            dst.as_mut_ptr(),
-            1,
-            n as isize,
-            accumulate,
-            lhs.data.as_ptr(),
-            lhs.cs as isize,
-            lhs.rs as isize,
-            rhs.data.as_ptr(),
-            rhs.cs as isize,
-            rhs.rs as isize,
-            if accumulate { 1.0 } else { 0.0 },
-            1.0,
-            false,
-            false,
-            false,
-            parallelism,
-        );
+    // SAFETY: `dst` holds the product's elements, row stride `rhs.cols`.
+    unsafe { gemm_into(dst.as_mut_ptr(), rhs.cols, false, lhs, rhs, parallelism) }
+}
+
+/// `dst (+)= lhs · rhs`, `dst` row-major with row stride `dst_rs`.
+///
+/// # Safety
+/// `dst` must be valid for writes of `lhs.rows` rows of `rhs.cols` elements at that stride, and
+/// no other thread may touch those elements meanwhile.
+unsafe fn gemm_into(
+    dst: *mut f32,
+    dst_rs: usize,
+    accumulate: bool,
+    lhs: View<'_>,
+    rhs: View<'_>,
+    parallelism: Parallelism,
+) {
+    let (m, k, n) = (lhs.rows, lhs.cols, rhs.cols);
+    assert_eq!(rhs.rows, k, "inner dimensions");
+    if m == 0 || n == 0 || k == 0 {
+        return;
     }
+    // The views' bounds are checked where they are made.
+    gemm::gemm(
+        m,
+        n,
+        k,
+        dst,
+        1,
+        dst_rs as isize,
+        accumulate,
+        lhs.data.as_ptr(),
+        lhs.cs as isize,
+        lhs.rs as isize,
+        rhs.data.as_ptr(),
+        rhs.cs as isize,
+        rhs.rs as isize,
+        if accumulate { 1.0 } else { 0.0 },
+        1.0,
+        false,
+        false,
+        false,
+        parallelism,
+    );
 }
 
 fn contiguous_f32<'a>(storage: &'a CpuStorage, layout: &Layout) -> Result<&'a [f32]> {
@@ -339,6 +471,45 @@ impl CustomOp2 for Recurrence {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    /// Deterministic values in ±scale.
+    fn values(n: usize, seed: u32, scale: f32) -> Vec<f32> {
+        let mut x = seed.wrapping_mul(2_654_435_761).max(1);
+        (0..n)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                (x as f32 / u32::MAX as f32 * 2.0 - 1.0) * scale
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_worker_count_gives_the_same_bits() {
+        let (batch, hidden, steps) = (20, 260, 4);
+        let pre = values(steps * batch * 4 * hidden, 1, 2.0);
+        let w_hh = values(4 * hidden * hidden, 2, 0.3);
+        let grad = values(steps * batch * hidden, 3, 1.0);
+        let run = |workers: usize| {
+            let op = Recurrence::with_workers(batch, hidden, true, workers);
+            let act = op.run(&pre, &w_hh);
+            let (d_pre, d_whh) = op.backward(&act, &grad, &w_hh);
+            (act.hidden, act.cells, d_pre, d_whh)
+        };
+        assert_eq!(Recurrence::with_workers(batch, hidden, true, 80).workers, 4);
+        let one = run(1);
+        assert!(one
+            .0
+            .iter()
+            .chain(&one.3)
+            .all(|v| v.is_finite() && *v != 0.0));
+        for workers in [2, 3, 4] {
+            assert!(run(workers) == one, "{workers} workers");
+        }
+    }
+
     #[test]
     fn fast_tanh_is_accurate_everywhere() {
         let mut worst = 0.0f32;
