@@ -273,7 +273,10 @@ write(f"{L}/not-utf8.tsv", b"0.00\tX\n0.50\t\xff\xfe\n1.00\tX\n")
 with open(default_model, "rb") as f:
     raw = f.read()
 header = json.loads(raw[8 : 8 + struct.unpack("<Q", raw[:8])[0]])
-meta = json.loads(header["__metadata__"]["mouthpiece"])
+# Only what describes the file and its features: the built-in network's own settings (its
+# layers, its closed-lips bias) are not the tiny one-layer network's.
+TINY_KEYS = ("format", "format_version", "features", "viseme_set", "visemes", "hidden", "shift")
+meta = {k: v for k, v in json.loads(header["__metadata__"]["mouthpiece"]).items() if k in TINY_KEYS}
 meta["hidden"] = 2
 meta["provenance"] = {"description": "tiny test model written by tools/make_bad_inputs.sh"}
 F, H, C = 2 * (meta["features"]["n_mfcc"] + 1), 2, 12
