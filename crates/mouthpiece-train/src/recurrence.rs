@@ -24,11 +24,11 @@ use gemm::Parallelism;
 // The engine's own activations, so training and inference round the same way.
 use mouthpiece_core::model::lstm::{sigmoid, tanh};
 
-/// Fewest units a worker takes. gemm sums the inner dimension in the same blocks for every
-/// product wider than 64 columns (narrower ones take another path with other blocks), so with
-/// more than 64 units per worker each element is summed in the same order whichever worker
-/// makes it: every worker count gives the same bits.
-const MIN_UNITS_PER_WORKER: usize = 65;
+/// Units per product. gemm picks its algorithm, and with it the order in which an element's
+/// terms are summed, by the product's shape; every step's products are made one block of units
+/// at a time, whichever worker makes them, so every worker count gives the same bits. A worker
+/// takes whole blocks.
+const UNIT_BLOCK: usize = 128;
 
 /// The recurrence of one batch; remembers the forward pass's gates and cells for `bwd`.
 pub struct Recurrence {
@@ -58,14 +58,13 @@ impl Recurrence {
         Self::with_workers(batch, hidden, keep, candle_core::utils::get_num_threads())
     }
 
-    /// [`Recurrence::new`] on `workers` threads, as many as have [`MIN_UNITS_PER_WORKER`]
-    /// units each (at least one).
+    /// [`Recurrence::new`] on `workers` threads, at most one per [`UNIT_BLOCK`] units.
     pub fn with_workers(batch: usize, hidden: usize, keep: bool, workers: usize) -> Self {
         Recurrence {
             batch,
             hidden,
             keep,
-            workers: workers.clamp(1, (hidden / MIN_UNITS_PER_WORKER).max(1)),
+            workers: workers.clamp(1, hidden.div_ceil(UNIT_BLOCK).max(1)),
             saved: Mutex::new(None),
         }
     }
@@ -91,9 +90,11 @@ impl Recurrence {
                     // gates_t += h_{t−1} · W_hhᵀ, this worker's four gate blocks.
                     let prev = hidden.rows(t - 1, b);
                     for q in 0..4 {
-                        let first = q * h + units.start;
-                        let rhs = View::strided(&w_hh[first * h..], h, units.len(), 1, h);
-                        gates.product_into(step.clone(), first, true, prev, rhs);
+                        for block in blocks(&units) {
+                            let first = q * h + block.start;
+                            let rhs = View::strided(&w_hh[first * h..], h, block.len(), 1, h);
+                            gates.product_into(step.clone(), first, true, prev, rhs);
+                        }
                     }
                 }
                 for row in step {
@@ -151,8 +152,10 @@ impl Recurrence {
                     barrier.wait();
                     // δh_{t−1} = δgates_t · W_hh, this worker's units.
                     let lhs = d_gates_shared.rows(t, b);
-                    let rhs = View::strided(&w_hh[units.start..], 4 * h, units.len(), h, 1);
-                    dh.product_into(0..b, units.start, false, lhs, rhs);
+                    for block in blocks(&units) {
+                        let rhs = View::strided(&w_hh[block.start..], 4 * h, block.len(), h, 1);
+                        dh.product_into(0..b, block.start, false, lhs, rhs);
+                    }
                 }
             }
         });
@@ -166,11 +169,13 @@ impl Recurrence {
         (d_gates, d_whh)
     }
 
-    /// Runs `work` on each of the workers with its range of units; they meet at the barrier
-    /// once per step.
+    /// Runs `work` on each of the workers with its range of units (whole blocks); they meet at
+    /// the barrier once per step.
     fn on_workers(&self, work: impl Fn(Range<usize>, &Barrier) + Sync) {
         let (n, h) = (self.workers, self.hidden);
-        let units = |w: usize| w * h / n..(w + 1) * h / n;
+        let block_count = h.div_ceil(UNIT_BLOCK);
+        let edge = |w: usize| (w * block_count / n * UNIT_BLOCK).min(h);
+        let units = |w: usize| edge(w)..edge(w + 1);
         let barrier = Barrier::new(n);
         std::thread::scope(|scope| {
             for w in 1..n {
@@ -180,6 +185,14 @@ impl Recurrence {
             work(units(0), &barrier);
         });
     }
+}
+
+/// The blocks of [`UNIT_BLOCK`] units that make up `units` (which starts at a block's start).
+fn blocks(units: &Range<usize>) -> impl Iterator<Item = Range<usize>> + '_ {
+    units
+        .clone()
+        .step_by(UNIT_BLOCK)
+        .map(|start| start..(start + UNIT_BLOCK).min(units.end))
 }
 
 /// The columns `units` of row `row` of the row-major `[rows, width]` matrix in `data`.
@@ -488,25 +501,28 @@ mod tests {
 
     #[test]
     fn every_worker_count_gives_the_same_bits() {
-        let (batch, hidden, steps) = (20, 260, 4);
-        let pre = values(steps * batch * 4 * hidden, 1, 2.0);
-        let w_hh = values(4 * hidden * hidden, 2, 0.3);
-        let grad = values(steps * batch * hidden, 3, 1.0);
-        let run = |workers: usize| {
-            let op = Recurrence::with_workers(batch, hidden, true, workers);
-            let act = op.run(&pre, &w_hh);
-            let (d_pre, d_whh) = op.backward(&act, &grad, &w_hh);
-            (act.hidden, act.cells, d_pre, d_whh)
-        };
-        assert_eq!(Recurrence::with_workers(batch, hidden, true, 80).workers, 4);
-        let one = run(1);
-        assert!(one
-            .0
-            .iter()
-            .chain(&one.3)
-            .all(|v| v.is_finite() && *v != 0.0));
-        for workers in [2, 3, 4] {
-            assert!(run(workers) == one, "{workers} workers");
+        // Three blocks, the last 44 units wide; batches as small as the last of an epoch can be.
+        let (hidden, steps) = (300, 4);
+        assert_eq!(Recurrence::with_workers(1, hidden, true, 80).workers, 3);
+        for batch in [1, 2, 20] {
+            let pre = values(steps * batch * 4 * hidden, 1, 2.0);
+            let w_hh = values(4 * hidden * hidden, 2, 0.3);
+            let grad = values(steps * batch * hidden, 3, 1.0);
+            let run = |workers: usize| {
+                let op = Recurrence::with_workers(batch, hidden, true, workers);
+                let act = op.run(&pre, &w_hh);
+                let (d_pre, d_whh) = op.backward(&act, &grad, &w_hh);
+                (act.hidden, act.cells, d_pre, d_whh)
+            };
+            let one = run(1);
+            assert!(one
+                .0
+                .iter()
+                .chain(&one.3)
+                .all(|v| v.is_finite() && *v != 0.0));
+            for workers in [2, 3] {
+                assert!(run(workers) == one, "batch {batch}, {workers} workers");
+            }
         }
     }
 

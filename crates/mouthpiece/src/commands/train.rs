@@ -14,9 +14,11 @@ use mouthpiece_train::{configure_process, epoch_model_path, StopReason, TrainJob
 
 use crate::train_progress::{format_duration, ProgressObserver};
 
-/// Candle's matrix products on one thread: measured faster than two on a 2-core machine that
-/// is doing anything else (see "Performance" in the README).
-const DEFAULT_THREADS: usize = 1;
+/// Every core: the recurrence's steps and the matrix products share them (see "Performance" in
+/// the README), and the result does not depend on the count.
+fn every_core() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
@@ -60,8 +62,9 @@ pub struct TrainArgs {
     /// Seed of the initialisation, shuffling and dropout.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Threads for candle's matrix products (results are identical for any count).
-    #[arg(long, default_value_t = DEFAULT_THREADS)]
+    /// Threads for the LSTM's steps and the matrix products, by default this machine's cores
+    /// (results are identical for any count).
+    #[arg(long, default_value_t = every_core())]
     threads: usize,
     /// Continue the run whose checkpoint is beside -o (same recipe, seed and data).
     #[arg(long)]
