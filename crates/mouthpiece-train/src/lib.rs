@@ -55,6 +55,6 @@ pub mod trainer;
 pub use dataset::{DataSummary, Dataset, NormStats, Utterance};
 pub use error::{CopyError, LoadError, TrainError};
 pub use network::Network;
-pub use pipeline::{configure_process, epoch_model_path, run, TrainJob, TrainReport};
+pub use pipeline::{configure_process, epoch_model_path, every_core, run, TrainJob, TrainReport};
 pub use recipe::Recipe;
 pub use trainer::{EpochMean, EpochRecord, Observer, StopReason, TrainState};

@@ -112,6 +112,11 @@ pub struct TrainReport {
     pub model: Model,
 }
 
+/// This machine's cores: what loading uses, and `train`'s thread count unless told otherwise.
+pub fn every_core() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Prepares this process for training: sets the number of threads candle's matrix products and
 /// the LSTM recurrence use (gemm on the global rayon pool; [`crate::recurrence`]'s workers),
 /// keeps candle's element-wise operations on one thread, and keeps freed memory for reuse (see
@@ -402,8 +407,9 @@ fn prepare_data(
 ) -> Result<Prepared> {
     // Loading and labelling are embarrassingly parallel and their results do not depend on the
     // thread count: every core, whatever the training's (which RAYON_NUM_THREADS holds).
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(cores).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(every_core())
+        .build()?;
     let (mut train, train_summary, mut val, val_summary) =
         load_data(job, features, teachers, &pool, observer)?;
     let norm = match init {

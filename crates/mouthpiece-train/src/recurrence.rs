@@ -2,8 +2,8 @@
 //!
 //! Why: candle's autograd costs a tensor allocation and a graph node per operation, about 14 per
 //! time step forward and more backward, and it computes the recurrent weights' gradient as one
-//! small matrix product per step. Here a whole batch's recurrence is one node: per step, one
-//! product `h·W_hhᵀ` forward and one `δ·W_hh` backward on preallocated buffers, and the weight
+//! small matrix product per step. Here a whole batch's recurrence is one node: per step, the
+//! product `h·W_hhᵀ` forward and `δ·W_hh` backward on preallocated buffers, and the weight
 //! gradient is a single large product over all steps, which gemm runs far more efficiently.
 //!
 //! The steps are shared by the training's threads, each owning a range of the units: its columns

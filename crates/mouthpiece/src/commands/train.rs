@@ -10,15 +10,11 @@ use mouthpiece_core::ModelOutputs;
 use mouthpiece_perturb::AugmentSpec;
 use mouthpiece_train::checkpoint;
 use mouthpiece_train::recipe::{Recipe, RECIPE_NAMES};
-use mouthpiece_train::{configure_process, epoch_model_path, StopReason, TrainJob, TrainReport};
+use mouthpiece_train::{
+    configure_process, epoch_model_path, every_core, StopReason, TrainJob, TrainReport,
+};
 
 use crate::train_progress::{format_duration, ProgressObserver};
-
-/// Every core: the recurrence's steps and the matrix products share them (see "Performance" in
-/// the README), and the result does not depend on the count.
-fn every_core() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
 
 #[derive(Args)]
 #[command(after_help = crate::help!(
@@ -62,8 +58,8 @@ pub struct TrainArgs {
     /// Seed of the initialisation, shuffling and dropout.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Threads for the LSTM's steps and the matrix products, by default this machine's cores
-    /// (results are identical for any count).
+    /// Threads for the LSTM's steps and the matrix products, by default this machine's cores:
+    /// they share the work (README, "Performance") and results are identical for any count.
     #[arg(long, default_value_t = every_core())]
     threads: usize,
     /// Continue the run whose checkpoint is beside -o (same recipe, seed and data).
