@@ -78,24 +78,33 @@ impl FeatureCache {
 
     /// The cached matrix for `key`, if present and intact.
     pub fn get(&self, key: &str) -> Option<FeatureMatrix> {
-        let bytes = std::fs::read(self.path(key)).ok()?;
-        decode(&bytes)
+        read_matrix(&self.path(key))
     }
 
     /// Stores `features` under `key`.
     pub fn put(&self, key: &str, features: &FeatureMatrix) -> std::io::Result<()> {
-        let path = self.path(key);
-        let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-        let mut file = std::fs::File::create(&tmp)?;
-        // No fsync: a cache entry lost or cut short by a power failure is detected (its length
-        // is checked) and recomputed, and syncing thousands of entries cost minutes.
-        file.write_all(&encode(features))?;
-        std::fs::rename(&tmp, &path)
+        write_matrix(&self.path(key), features)
     }
 
     fn path(&self, key: &str) -> PathBuf {
         self.dir.join(format!("{key}.feat"))
     }
+}
+
+/// The matrix stored at `path`, if present and intact (also the teachers' soft targets,
+/// [`crate::teacher`]).
+pub(crate) fn read_matrix(path: &Path) -> Option<FeatureMatrix> {
+    decode(&std::fs::read(path).ok()?)
+}
+
+/// Stores `matrix` at `path` by way of a temporary file.
+pub(crate) fn write_matrix(path: &Path, matrix: &FeatureMatrix) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    let mut file = std::fs::File::create(&tmp)?;
+    // No fsync: a cache entry lost or cut short by a power failure is detected (its length
+    // is checked) and recomputed, and syncing thousands of entries cost minutes.
+    file.write_all(&encode(matrix))?;
+    std::fs::rename(&tmp, path)
 }
 
 /// Features of a fixed synthetic signal, hashed: changes whenever the feature code does.
@@ -139,7 +148,7 @@ fn perturb_fingerprint(sample_rate: u32) -> [u8; 32] {
     h.finalize().into()
 }
 
-fn hex(bytes: &[u8]) -> String {
+pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 

@@ -516,8 +516,10 @@ fn load_data(
     // Taught from the clean recordings, the copies take their originals' soft targets.
     let taught = teachers.count() > 0;
     let teach_first = taught && job.recipe.teach_from_clean;
+    let soft_cache = job.cache.as_deref();
+    let mut soft_hits = 0;
     if teach_first {
-        pool.install(|| teachers.label(&mut train_set));
+        soft_hits = pool.install(|| teachers.label(&mut train_set, soft_cache));
     }
     if let Some(spec) = &job.recipe.augment {
         let copies =
@@ -529,17 +531,19 @@ fn load_data(
         ));
     }
     if taught && !teach_first {
-        pool.install(|| teachers.label(&mut train_set));
+        soft_hits = pool.install(|| teachers.label(&mut train_set, soft_cache));
     }
     if taught {
         observer.info(&format!(
-            "soft targets: {} teacher model(s) labelled the {} training recordings{}",
+            "soft targets: {} teacher model(s) labelled the {} training recordings{} ({} from \
+             the cache)",
             teachers.count(),
             train_set.utterances.len(),
             match teach_first {
                 true => " (each copy as its clean recording)",
                 false => " and copies",
-            }
+            },
+            soft_hits
         ));
     }
     for (what, summary) in [("training", &train_summary), ("validation", &val_summary)] {

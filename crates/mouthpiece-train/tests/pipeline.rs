@@ -451,6 +451,46 @@ fn files_without_phones_are_left_out_of_the_phone_loss_and_counted() {
     assert!(counted[0].starts_with("1 of 3 files"), "{}", counted[0]);
 }
 
+/// A second run reads its teacher's soft targets from the cache and trains the same model as a
+/// run without one; another teacher misses.
+#[test]
+fn a_teachers_soft_targets_are_cached_and_give_the_same_model() {
+    let Some(fx) = setup() else {
+        return;
+    };
+    train(&fx.job("teacher", 1));
+    train(&fx.job("other-teacher", 2));
+    let student = |name: &str, teacher: &str, cache: bool| {
+        let mut j = fx.job(name, 1);
+        (j.teachers, j.recipe.distill) = (vec![fx.model_path(teacher)], 0.5);
+        j.cache = cache.then(|| fx.dir.path().join("cache"));
+        j
+    };
+    let soft_targets_line = |job: &TrainJob| {
+        let mut lines = Lines(Vec::new());
+        run(job, &mut lines).unwrap();
+        let line = lines.0.into_iter().find(|l| l.starts_with("soft targets:"));
+        line.unwrap()
+    };
+    let (report, uncached) = train(&student("uncached", "teacher", false));
+    let recordings = report.train.files;
+    let line = soft_targets_line(&student("cold", "teacher", true));
+    assert!(line.ends_with("(0 from the cache)"), "{line}");
+    let line = soft_targets_line(&student("warm", "teacher", true));
+    let all =
+        format!("labelled the {recordings} training recordings and copies ({recordings} from");
+    assert!(line.contains(&all), "{line}");
+    for name in ["cold", "warm"] {
+        assert_eq!(
+            std::fs::read(fx.model_path(name)).unwrap(),
+            uncached,
+            "{name}"
+        );
+    }
+    let line = soft_targets_line(&student("other", "other-teacher", true));
+    assert!(line.ends_with("(0 from the cache)"), "{line}");
+}
+
 #[test]
 fn unlabelled_audio_learns_from_the_teachers_alone() {
     let Some(fx) = setup() else {

@@ -95,7 +95,8 @@ pub struct TrainArgs {
     /// the lowest latencies (with --set shift=0: 42.5 ms in all).
     #[arg(long)]
     past_only_deltas: bool,
-    /// Feature cache folder (entries are keyed by the audio's content and the feature code).
+    /// Feature cache folder (entries are keyed by the audio's content and the feature code; a
+    /// teacher's soft targets are kept there too, keyed by the teacher and the features).
     #[arg(long, value_name = "DIR")]
     cache: Option<PathBuf>,
     /// Also write every epoch's model beside -o (NAME.epochN.safetensors), to evaluate or
