@@ -18,12 +18,16 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 recipe=${1:-default}
+# The built-in live model keeps the default recipe's long schedule of session 19 (up to 30
+# epochs, early stopping, the mean of the last ten), which showed 2.8 points more closed lips on
+# the dev speakers than the recipe's nine epochs (README, "Training time").
 case $recipe in
   default) model=default
     teacher=${TEACHER:-target/offline-model/trainsplit.safetensors}
     split_teacher=(--teacher "$teacher")
-    all_teacher=(--teacher models/offline.safetensors) ;;
-  offline) model=offline split_teacher=() all_teacher=() ;;
+    all_teacher=(--teacher models/offline.safetensors)
+    schedule=(--set max_epochs=30 --set patience=8 --set epoch_average=10) ;;
+  offline) model=offline split_teacher=() all_teacher=() schedule=() ;;
   *) echo "usage: $0 [default|offline]" >&2; exit 2 ;;
 esac
 missing() {
@@ -47,7 +51,7 @@ $mp label "$libri" -o "$out/libri-all" --force -q
 # The new voices' speakers are their folders' names (the train-clean-100 ones share one).
 speakers=SF1,SF2,TF1,SM1,TM1,TM2,$(find "$out/libri-trainsplit" -name '*.TextGrid' -printf '%h\n' | xargs -n1 basename | sort -u | paste -sd,)
 
-time $mp train "$corpus/train" "$out/libri-trainsplit" --recipe "$recipe" --speakers "$speakers" \
+time $mp train "$corpus/train" "$out/libri-trainsplit" --recipe "$recipe" "${schedule[@]}" --speakers "$speakers" \
   --val-speakers TF2,SM2 --seed 1 "${split_teacher[@]}" --cache "$out/cache" \
   -o "$out/trainsplit.safetensors" --force
 $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2 \
@@ -55,7 +59,7 @@ $mp eval --model "$out/trainsplit.safetensors" "$corpus/eval" --speakers TF2,SM2
   --compare "$shared/reference/rhubarb/vcc2016/dialog/eval" \
   --compare "$shared/reference/rhubarb/vcc2016/phonetic/eval" | tee "$out/trainsplit-eval.txt"
 
-time $mp train "$corpus" "$out/libri-all" --recipe "$recipe" --seed 1 "${all_teacher[@]}" --cache "$out/cache" \
+time $mp train "$corpus" "$out/libri-all" --recipe "$recipe" "${schedule[@]}" --seed 1 "${all_teacher[@]}" --cache "$out/cache" \
   -o "$out/all.safetensors" --force
 cp "$out/all.safetensors" "models/$model.safetensors"
 case $model in

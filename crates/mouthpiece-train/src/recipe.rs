@@ -138,8 +138,8 @@ impl Recipe {
 
     /// The recipe `mouthpiece train` uses unless told otherwise: the paper's features and
     /// latency (d = 6: 123 ms) with two stacked LSTM layers of 256 units instead of one of 200,
-    /// Adam at 0.002 (the paper's 0.001 peaked lower and later on VCC2016), at most 30 epochs
-    /// with patience 8 to fit the 10-minute budget of a 2-core machine, and every signal
+    /// Adam at 0.002 (the paper's 0.001 peaked lower and later on VCC2016), nine epochs (to fit
+    /// 15 minutes of a 2-core machine; see the last paragraph), and every signal
     /// perturbation (speed, vocal-tract length, noise, room, telephone band; three copies per
     /// recording): on the dev speakers they cost nothing clean and recover 14–29 points under
     /// noise, reverberation and the telephone band.
@@ -165,16 +165,19 @@ impl Recipe {
     /// 1.0 of the 12-set, 0.3 of mouth class and 4 points of closed lips, and exporting the mean
     /// of the last ten epochs' weights instead of the best epoch's another 0.5 and 0.4 (three
     /// seeds, docs/robustness.md, "Two stacked layers"), for twice the training arithmetic and
-    /// three times the engine's time per hop.
+    /// three times the engine's time per hop. Nine epochs with the mean of the last six (no
+    /// early stopping) keep the live bar of issue 14 (three seeds: 70.53 / 76.50 against
+    /// 70.80 / 76.68 for up to 30 epochs and the mean of the last ten) in 12 minutes instead of
+    /// 30–50, for 2.8 points fewer closed lips (docs/robustness.md, "Nine epochs").
     pub fn default_recipe() -> Self {
         Recipe {
             name: "default".into(),
             hidden: 256,
             layers: 2,
-            epoch_average: Some(10),
+            epoch_average: Some(6),
             learning_rate: 0.002,
-            max_epochs: 30,
-            patience: 8,
+            max_epochs: 9,
+            patience: 9,
             chunk_steps: Some(20),
             augment: AugmentSpec::parse("speed,vtlp,noise,reverb,phone").expect("valid list"),
             weight_average: Some(0.999),
@@ -188,14 +191,17 @@ impl Recipe {
     /// The offline model for files (`sync`, `rhubarb`): the default recipe with one layer, a
     /// second, backward LSTM and no temporal shift (the backward direction sees the future),
     /// trained on 500 ms pieces so that each piece's backward pass has some future to read, the
-    /// best epoch exported (as measured). The auxiliary phone loss is kept: it added 0.5 points
-    /// of mouth class and 0.4 of the 12-set (seed 1, docs/robustness.md).
+    /// best epoch exported (as measured), early stopping within 30 epochs. The auxiliary phone
+    /// loss is kept: it added 0.5 points of mouth class and 0.4 of the 12-set (seed 1,
+    /// docs/robustness.md).
     pub fn offline() -> Self {
         Recipe {
             name: "offline".into(),
             shift: 0,
             layers: 1,
             epoch_average: None,
+            max_epochs: 30,
+            patience: 8,
             bidirectional: true,
             chunk_steps: Some(50),
             ..Recipe::default_recipe()
@@ -316,9 +322,12 @@ mod tests {
     fn default_recipe_keeps_the_papers_latency_with_two_wider_layers() {
         let d = Recipe::default_recipe();
         assert_eq!((d.hidden, d.shift), (256, Recipe::paper().shift));
-        assert_eq!((d.layers, d.epoch_average), (2, Some(10)));
+        assert_eq!((d.layers, d.epoch_average), (2, Some(6)));
+        // Nine epochs, none stopped early: the mean of epochs 4–9.
+        assert_eq!((d.max_epochs, d.patience), (9, 9));
         let o = Recipe::offline();
         assert_eq!((o.layers, o.epoch_average, o.hidden), (1, None, 256));
+        assert_eq!((o.max_epochs, o.patience), (30, 8));
         assert_eq!((d.label_smoothing, d.mouth_class_loss), (0.0, 0.0));
         assert_eq!((d.phone_loss, Recipe::offline().phone_loss), (0.5, 0.5));
         assert_eq!((d.distill, Recipe::paper().distill), (0.5, 0.0));
