@@ -46,7 +46,7 @@ impl Teachers {
             .iter()
             .map(|path| Ok((path.clone(), load_teacher(path, outputs, features)?)))
             .collect::<Result<_>>()?;
-        let fingerprint = fingerprint(&models, features)?;
+        let fingerprint = fingerprint(&models)?;
         Ok(Teachers {
             models,
             outputs,
@@ -162,11 +162,10 @@ impl SoftTargetCache<'_> {
 }
 
 /// A hash of the teachers, in order — each file's bytes and what the engine's code makes of a
-/// fixed input with it — and of the features they read.
-fn fingerprint(models: &[(PathBuf, Model)], features: &FeatureConfig) -> Result<[u8; 32]> {
+/// fixed input with it.
+fn fingerprint(models: &[(PathBuf, Model)]) -> Result<[u8; 32]> {
     let mut h = Sha256::new();
     h.update(SOFT_CACHE_VERSION.as_bytes());
-    h.update(serde_json::to_vec(features).expect("feature config serialises"));
     for (path, model) in models {
         let bytes = std::fs::read(path).map_err(TrainError::io("read the teacher", path))?;
         h.update(Sha256::digest(&bytes));
