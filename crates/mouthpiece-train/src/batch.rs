@@ -11,6 +11,7 @@ use candle_core::{Device, Result, Tensor};
 
 use crate::dataset::{Dataset, TAIL_FRAMES};
 use crate::rng::Rng;
+use mouthpiece_core::viseme::Viseme;
 
 /// Targets `first .. first + len` of utterance `utt`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,7 +84,7 @@ pub struct Batch {
 }
 
 /// How each scored row's target distribution is made from its reference class.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TargetMix {
     /// ε: 1 − ε on the reference class, ε spread evenly over all classes.
     pub label_smoothing: f32,
@@ -91,6 +92,21 @@ pub struct TargetMix {
     /// teachers' probabilities), where it has them; 1 for unlabelled utterances
     /// ([`crate::dataset::Utterance::taught_only`]), whose labels are the teachers' too.
     pub distill: f32,
+    /// Each row whose reference is closed lips (M) weighs this much ([`Recipe::closed_lips_weight`]).
+    ///
+    /// [`Recipe::closed_lips_weight`]: crate::recipe::Recipe::closed_lips_weight
+    pub closed_lips_weight: f32,
+}
+
+impl Default for TargetMix {
+    /// One-hot targets, every row alike.
+    fn default() -> Self {
+        TargetMix {
+            label_smoothing: 0.0,
+            distill: 0.0,
+            closed_lips_weight: 1.0,
+        }
+    }
 }
 
 /// Builds the batch of `members` (indices into `segs`) for temporal shift `shift`, each scored
@@ -141,6 +157,7 @@ pub fn build_batch(
     }
     let (mut weights, scored) = target_weights(&targets, classes, mix.label_smoothing);
     mix_in_soft_targets(&mut weights, &soft, scored);
+    weigh_closed_lips(&mut weights, &targets, mix.closed_lips_weight);
     let aux_weights = match aux_classes {
         0 => None,
         a => Some(Tensor::from_vec(
@@ -189,6 +206,22 @@ fn mix_in_soft_targets(weights: &mut [f32], soft: &[Option<(&[f32], f32)>], scor
                 *x = (1.0 - alpha) * *x + w * p;
             }
         }
+    }
+}
+
+/// Scales the rows of `weights` whose target is closed lips by `weight`.
+fn weigh_closed_lips(weights: &mut [f32], targets: &[i16], weight: f32) {
+    if weight == 1.0 {
+        return;
+    }
+    let classes = weights.len() / targets.len().max(1);
+    let closed = Viseme::M.index() as i16;
+    for (row, _) in weights
+        .chunks_exact_mut(classes)
+        .zip(targets)
+        .filter(|(_, &t)| t == closed)
+    {
+        row.iter_mut().for_each(|x| *x *= weight);
     }
 }
 
@@ -342,6 +375,7 @@ mod tests {
         let mix = TargetMix {
             distill: 0.25,
             label_smoothing: 0.1,
+            ..TargetMix::default()
         };
         let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), mix).unwrap();
         assert_scaled_weights(&batch, |row, t, c| match (t, row % 2 == 0) {
@@ -349,6 +383,37 @@ mod tests {
             (Some(t), false) => 0.9 * f32::from(c == t) + 0.1 / 12.0,
             (Some(_), true) => f32::from(c == 11),
         });
+    }
+
+    #[test]
+    fn closed_lips_rows_weigh_more_teachers_share_included() {
+        let mut d = data();
+        let closed = Viseme::M.index() as u8;
+        d.utterances[0].labels = vec![closed, 1, closed, 2, 3];
+        d.utterances[0].soft = (0..5 * 12).map(|k| f32::from(k % 12 == 11)).collect();
+        let segs = segments(&d, None);
+        let mix = TargetMix {
+            distill: 0.25,
+            closed_lips_weight: 3.0,
+            ..TargetMix::default()
+        };
+        let batch = build_batch(&d, &segs, &[0, 1], 2, (12, 0), mix).unwrap();
+        let closed = usize::from(closed);
+        assert_scaled_weights(&batch, |row, t, c| match (t, row % 2 == 0) {
+            (None, _) => 0.0,
+            (Some(t), false) => f32::from(c == t),
+            (Some(t), true) => {
+                let w = if t == closed { 3.0 } else { 1.0 };
+                w * (0.75 * f32::from(c == t) + 0.25 * f32::from(c == 11))
+            }
+        });
+        let plain = build_batch(&d, &segs, &[0, 1], 2, (12, 0), TargetMix::default()).unwrap();
+        let closed_rows = plain
+            .targets
+            .iter()
+            .filter(|&&t| t == closed as i16)
+            .count();
+        assert_eq!(closed_rows, 2);
     }
 
     #[test]

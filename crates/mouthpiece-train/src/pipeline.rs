@@ -336,6 +336,12 @@ fn effective_recipe(
             "mouth_class_loss needs viseme outputs (a phone model has no mouth classes)".into(),
         ));
     }
+    if job.outputs == ModelOutputs::Phones && recipe.closed_lips_weight != 1.0 {
+        return Err(TrainError::Invalid(
+            "closed_lips_weight needs viseme outputs (a phone model has no closed-lips class)"
+                .into(),
+        ));
+    }
     if !job.unlabelled.is_empty() && job.teachers.is_empty() {
         return Err(TrainError::Invalid(
             "--unlabelled: unlabelled audio learns the teachers' probabilities; name the \

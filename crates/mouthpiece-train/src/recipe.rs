@@ -90,9 +90,19 @@ pub struct Recipe {
     /// plain decision, the paper). Phone models are exported without one.
     #[serde(default)]
     pub closed_lips_bias: f32,
+    /// Weight of each training step whose reference is closed lips (M) in the viseme loss,
+    /// teacher's share included: more than 1 makes a missed closure cost more than another
+    /// miss while the network learns (1: every step alike, the paper; recipes recorded before
+    /// it existed read as 1).
+    #[serde(default = "unit_weight")]
+    pub closed_lips_weight: f32,
 }
 
 fn constant_rate() -> f64 {
+    1.0
+}
+
+fn unit_weight() -> f32 {
     1.0
 }
 
@@ -133,6 +143,7 @@ impl Recipe {
             distill: 0.0,
             teach_from_clean: false,
             closed_lips_bias: 0.0,
+            closed_lips_weight: 1.0,
         }
     }
 
@@ -284,6 +295,9 @@ impl Recipe {
         if !(self.phone_loss >= 0.0 && self.phone_loss.is_finite()) {
             return fail("phone_loss must be 0 or more");
         }
+        if !(self.closed_lips_weight > 0.0 && self.closed_lips_weight <= 100.0) {
+            return fail("closed_lips_weight must be in (0, 100]");
+        }
         if !closed_lips_bias_in_range(self.closed_lips_bias) {
             return fail(&format!(
                 "closed_lips_bias must be within ±{MAX_CLOSED_LIPS_BIAS}"
@@ -331,6 +345,30 @@ mod tests {
         assert_eq!((d.label_smoothing, d.mouth_class_loss), (0.0, 0.0));
         assert_eq!((d.phone_loss, Recipe::offline().phone_loss), (0.5, 0.5));
         assert_eq!((d.distill, Recipe::paper().distill), (0.5, 0.0));
+        assert_eq!((d.closed_lips_weight, o.closed_lips_weight), (1.0, 1.0));
+    }
+
+    #[test]
+    fn closed_lips_weight_is_positive_and_older_recipes_weigh_every_step_alike() {
+        let with = |closed_lips_weight| {
+            Recipe {
+                closed_lips_weight,
+                ..Recipe::default_recipe()
+            }
+            .validate()
+        };
+        assert!(with(2.5).is_ok());
+        for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            let err = with(bad).unwrap_err().to_string();
+            assert!(
+                err.contains("closed_lips_weight must be in (0, 100]"),
+                "{err}"
+            );
+        }
+        let mut json = serde_json::to_value(Recipe::default_recipe()).unwrap();
+        json.as_object_mut().unwrap().remove("closed_lips_weight");
+        let old: Recipe = serde_json::from_value(json).unwrap();
+        assert_eq!(old.closed_lips_weight, 1.0);
     }
 
     #[test]

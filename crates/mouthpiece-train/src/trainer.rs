@@ -323,6 +323,7 @@ fn train_epoch(
             TargetMix {
                 label_smoothing: recipe.label_smoothing,
                 distill: recipe.distill,
+                closed_lips_weight: recipe.closed_lips_weight,
             },
         )?;
         let (loss, right) = train_batch(state, &batch, recipe, &mut dropout_rng)?;
